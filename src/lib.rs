@@ -1,0 +1,13 @@
+//! arvo: a two-pass ("backwards raytracing", Arvo 1986) renderer for caustic-heavy scenes.
+//! Data flows one way: scene file -> Scene -> (light pass -> Lightmap) -> eye pass -> Image.
+
+pub mod accel; // the BVH over all shapes: closest hit, any hit, surface data
+pub mod error; // the error type; input errors map to exit status 2
+pub mod eye_pass; // Whitted recursion from the camera
+pub mod geometry; // ray-shape intersection
+pub mod image_io; // EXR / PNG frames, tone mapping, atomic writes
+pub mod optics; // Fresnel, Snell, reflection, Beer-Lambert
+pub mod sampling; // deterministic streams, stratified samples, light sampling
+pub mod scene; // scene files -> Scene
+
+pub use error::{Error, Result};

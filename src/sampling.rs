@@ -1,0 +1,159 @@
+//! Deterministic random streams, stratified pixel samples and light sampling.
+
+use crate::geometry::{Quad, Sphere};
+use glam::Vec3A;
+use obvhs::ray::Ray;
+use rand::{RngExt, SeedableRng, rngs::SmallRng};
+
+/// SplitMix64 finaliser: a well-mixed 64-bit hash.
+#[inline]
+pub fn mix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The random stream of one unit of work (a pixel, a photon batch) for `seed`: the same
+/// stream whichever thread runs it, so images do not depend on the thread count.
+#[inline]
+pub fn stream(seed: u64, index: u64) -> SmallRng {
+    SmallRng::seed_from_u64(mix64(mix64(seed) ^ index))
+}
+
+/// Stratified 2D samples for the `n` samples of one pixel: with `n` a perfect square each
+/// dimension pair takes one jittered cell of an sqrt(n) x sqrt(n) grid per sample, cells shuffled
+/// differently per dimension pair; otherwise plain uniform random points.
+pub struct PixelSampler {
+    rng: SmallRng,
+    n: u32,
+    side: u32,
+    offsets: [u32; 4],
+}
+
+/// A prime that is coprime with any sample count arvo accepts: `k -> k * P + c mod n` is a
+/// permutation of the strata.
+const STRATUM_PRIME: u64 = 2_654_435_761;
+
+impl PixelSampler {
+    /// A sampler for the `n` samples of the pixel whose stream is `rng`.
+    pub fn new(mut rng: SmallRng, n: u32) -> Self {
+        let side = (n as f64).sqrt().round() as u32;
+        let side = if side * side == n { side } else { 0 };
+        let offsets = std::array::from_fn(|_| rng.random_range(0..n.max(1)));
+        PixelSampler {
+            rng,
+            n,
+            side,
+            offsets,
+        }
+    }
+
+    /// A point in [0, 1)^2 for sample `k` in dimension pair `dim` (0: pixel position; 1..: lights).
+    #[inline]
+    pub fn get_2d(&mut self, k: u32, dim: usize) -> (f32, f32) {
+        let (jx, jy): (f32, f32) = (self.rng.random(), self.rng.random());
+        if self.side == 0 {
+            return (jx, jy);
+        }
+        let cell = if dim == 0 {
+            k
+        } else {
+            ((k as u64 * STRATUM_PRIME + self.offsets[dim % 4] as u64) % self.n as u64) as u32
+        };
+        let s = self.side as f32;
+        (
+            ((cell % self.side) as f32 + jx) / s,
+            ((cell / self.side) as f32 + jy) / s,
+        )
+    }
+
+    /// A uniform number in [0, 1).
+    #[inline]
+    pub fn get_1d(&mut self) -> f32 {
+        self.rng.random()
+    }
+}
+
+/// A unit vector in the frame whose z axis is the unit vector `w`.
+#[inline]
+pub fn to_frame(w: Vec3A, local: Vec3A) -> Vec3A {
+    // Duff et al., "Building an Orthonormal Basis, Revisited" (JCGT 2017)
+    let sign = 1f32.copysign(w.z);
+    let a = -1.0 / (sign + w.z);
+    let b = w.x * w.y * a;
+    let t = Vec3A::new(1.0 + sign * w.x * w.x * a, sign * b, -sign * w.x);
+    let bt = Vec3A::new(b, sign + w.y * w.y * a, -w.y);
+    t * local.x + bt * local.y + w * local.z
+}
+
+/// A direction toward the sphere seen from `p`, uniform in its solid angle: (unit direction,
+/// distance to the sphere's surface, solid-angle pdf). None when `p` is inside the sphere.
+#[inline]
+pub fn sample_sphere_cone(p: Vec3A, s: &Sphere, u: (f32, f32)) -> Option<(Vec3A, f32, f32)> {
+    let to_c = s.center - p;
+    let dc2 = to_c.length_squared();
+    let r2 = s.radius * s.radius;
+    if dc2 <= r2 {
+        return None;
+    }
+    let sin2_max = r2 / dc2;
+    let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
+    let one_minus_cos_max = sin2_max / (1.0 + cos_max); // no cancellation for small spheres
+    let one_minus_cos = u.0 * one_minus_cos_max;
+    let cos = 1.0 - one_minus_cos;
+    let sin = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt();
+    let phi = std::f32::consts::TAU * u.1;
+    let dir = to_frame(
+        to_c / dc2.sqrt(),
+        Vec3A::new(sin * phi.cos(), sin * phi.sin(), cos),
+    )
+    .normalize();
+    let t = s.intersect(&Ray::new(p, dir, 0.0, f32::INFINITY));
+    let dist = if t.is_finite() { t } else { dc2.sqrt() * cos }; // tangent ray: closest approach
+    Some((dir, dist, 1.0 / (std::f32::consts::TAU * one_minus_cos_max)))
+}
+
+/// A point on the parallelogram, uniform in area.
+#[inline]
+pub fn sample_quad(q: &Quad, u: (f32, f32)) -> Vec3A {
+    q.origin + q.edge_u * u.0 + q.edge_v * u.1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cone_sampling_integrates_the_solid_angle() {
+        // E from a sphere light of radiance 1 at normal incidence is pi * sin^2(theta_max).
+        let s = Sphere {
+            center: Vec3A::new(0.0, 3.0, 0.0),
+            radius: 1.0,
+        };
+        let mut sampler = PixelSampler::new(stream(1, 2), 4096);
+        let mut e = 0.0;
+        for k in 0..4096 {
+            let (d, dist, pdf) = sample_sphere_cone(Vec3A::ZERO, &s, sampler.get_2d(k, 1)).unwrap();
+            assert!((dist - 2.0).abs() < 0.6 && dist >= 2.0 - 1e-4);
+            e += d.y.max(0.0) / pdf;
+        }
+        e /= 4096.0;
+        let want = std::f32::consts::PI / 9.0;
+        assert!((e - want).abs() / want < 2e-3, "{e} vs {want}");
+    }
+
+    #[test]
+    fn strata_cover_the_square_once() {
+        let mut s = PixelSampler::new(stream(3, 4), 16);
+        for dim in 0..3 {
+            let mut seen = [false; 16];
+            for k in 0..16 {
+                let (x, y) = s.get_2d(k, dim);
+                let cell = (y * 4.0) as usize * 4 + (x * 4.0) as usize;
+                assert!(!seen[cell]);
+                seen[cell] = true;
+            }
+        }
+    }
+}

@@ -1,0 +1,474 @@
+//! Scene file -> Scene: parse the TOML, check every field, place meshes, build the BVH.
+
+use super::file::{CameraFile, LightFile, MaterialFile, SceneFile, ShapeFile, Triple};
+use super::{Camera, Light, Material, RenderSettings, Scene, load_obj, placement};
+use crate::accel::{Accel, NO_NORMALS, PrimInfo};
+use crate::error::{Error, Result};
+type Checked<T> = std::result::Result<T, String>;
+use crate::geometry::{Cylinder, OrientedBox, Plane, Quad, Shape, Sphere};
+use glam::{Quat, Vec3A};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Reads and builds the scene at `path`.
+pub fn load(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::input(path, format!("cannot read scene file: {e}")))?;
+    parse(&text, path)
+}
+
+/// Builds a scene from TOML `text`; `path` names it in messages and anchors relative mesh paths.
+pub fn parse(text: &str, path: &Path) -> Result<Scene> {
+    let file: SceneFile = toml::from_str(text).map_err(|e| {
+        let (line, col) = e.span().map_or((1, 1), |s| line_col(text, s.start));
+        Error::input(
+            path,
+            format!("line {line}, column {col}: {}", e.message().trim()),
+        )
+    })?;
+    Builder::new(path)
+        .scene(file)
+        .map_err(|m| Error::input(path, m))
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Field checks: each returns `field: expected ...` on failure.
+mod check {
+    use super::{Checked, Triple};
+    use glam::Vec3A;
+
+    pub fn finite(path: &str, v: Triple) -> Checked<Vec3A> {
+        let v = Vec3A::from(v);
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("{path}: expected 3 finite numbers, got {v:?}"))
+        }
+    }
+
+    pub fn non_negative(path: &str, v: Triple) -> Checked<Vec3A> {
+        let v = Vec3A::from(v);
+        if v.is_finite() && v.min_element() >= 0.0 {
+            Ok(v)
+        } else {
+            Err(format!(
+                "{path}: expected 3 non-negative numbers, got {:?}",
+                v.to_array()
+            ))
+        }
+    }
+
+    pub fn reflectance(path: &str, v: Triple) -> Checked<Vec3A> {
+        let v = Vec3A::from(v);
+        if v.is_finite() && v.min_element() >= 0.0 && v.max_element() <= 1.0 {
+            Ok(v)
+        } else {
+            Err(format!(
+                "{path}: expected 3 numbers in [0, 1], got {:?}",
+                v.to_array()
+            ))
+        }
+    }
+
+    pub fn direction(path: &str, v: Triple) -> Checked<Vec3A> {
+        finite(path, v)?
+            .try_normalize()
+            .ok_or_else(|| format!("{path}: expected a non-zero direction, got {v:?}"))
+    }
+
+    pub fn positive(path: &str, x: f32) -> Checked<f32> {
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(format!("{path}: expected a positive number, got {x}"))
+        }
+    }
+
+    pub fn angle(path: &str, degrees: f32, max: f32) -> Checked<f32> {
+        if degrees.is_finite() && degrees > 0.0 && degrees <= max {
+            Ok(degrees.to_radians())
+        } else {
+            Err(format!(
+                "{path}: expected an angle in (0, {max}] degrees, got {degrees}"
+            ))
+        }
+    }
+}
+
+fn rotation(path: &str, degrees: Triple) -> Checked<Quat> {
+    let d = check::finite(path, degrees)?;
+    Ok(Quat::from_euler(
+        glam::EulerRot::ZYX,
+        d.z.to_radians(),
+        d.y.to_radians(),
+        d.x.to_radians(),
+    ))
+}
+
+fn quad(path: &str, origin: Triple, edge_u: Triple, edge_v: Triple) -> Checked<Quad> {
+    let q = Quad {
+        origin: check::finite(&format!("{path}.origin"), origin)?,
+        edge_u: check::finite(&format!("{path}.edge_u"), edge_u)?,
+        edge_v: check::finite(&format!("{path}.edge_v"), edge_v)?,
+    };
+    let scale = q.edge_u.length() * q.edge_v.length();
+    if !(q.area() > 1e-6 * scale) || !q.normal().is_finite() {
+        return Err(format!(
+            "{path}: edge_u and edge_v span no area (zero-area quad)"
+        ));
+    }
+    Ok(q)
+}
+
+struct Builder<'a> {
+    dir: &'a Path,
+    materials: Vec<Material>,
+    names: BTreeMap<String, u32>,
+    lights: Vec<Light>,
+    prims: Vec<(Shape, PrimInfo)>,
+    normals: Vec<[Vec3A; 3]>,
+    warnings: Vec<String>,
+}
+
+impl<'a> Builder<'a> {
+    fn new(path: &'a Path) -> Self {
+        Builder {
+            dir: path.parent().unwrap_or(Path::new(".")),
+            materials: Vec::new(),
+            names: BTreeMap::new(),
+            lights: Vec::new(),
+            prims: Vec::new(),
+            normals: Vec::new(),
+            warnings: Vec::new(),
+        }
+    }
+
+    fn scene(mut self, file: SceneFile) -> Checked<Scene> {
+        let r = &file.render;
+        let settings = RenderSettings {
+            width: r.width,
+            height: r.height,
+            spp: r.spp,
+            max_depth: r.max_depth,
+            threshold: r.threshold,
+            seed: r.seed,
+            exposure: r.exposure,
+        };
+        settings.validate()?;
+        let camera = camera(&file.camera)?;
+        for (name, m) in &file.materials {
+            let m = material(&format!("materials.{name}"), m)?;
+            self.names.insert(name.clone(), self.materials.len() as u32);
+            self.materials.push(m);
+        }
+        for (i, s) in file.shapes.iter().enumerate() {
+            self.shape(&format!("shapes[{i}]"), i as u32, s)?;
+        }
+        for (i, l) in file.lights.iter().enumerate() {
+            self.light(&format!("lights[{i}]"), (file.shapes.len() + i) as u32, l)?;
+        }
+        if self.lights.is_empty() {
+            self.warnings
+                .push("the scene has no lights: the image will be black".into());
+        }
+        Ok(Scene {
+            camera,
+            settings,
+            materials: self.materials,
+            lights: self.lights,
+            accel: Accel::build(self.prims, self.normals),
+            warnings: self.warnings,
+        })
+    }
+
+    fn material_id(&self, path: &str, name: &str) -> Checked<u32> {
+        self.names.get(name).copied().ok_or_else(|| {
+            let known: Vec<&str> = self.names.keys().map(String::as_str).collect();
+            format!(
+                "{path}.material: unknown material {name:?} (defined: {})",
+                if known.is_empty() {
+                    "none".into()
+                } else {
+                    known.join(", ")
+                }
+            )
+        })
+    }
+
+    fn push(&mut self, shape: Shape, material: u32, object: u32) {
+        self.prims.push((
+            shape,
+            PrimInfo {
+                material,
+                object,
+                normals: NO_NORMALS,
+            },
+        ));
+    }
+
+    fn shape(&mut self, path: &str, object: u32, s: &ShapeFile) -> Checked<()> {
+        let field = |f: &str| format!("{path}.{f}");
+        match s {
+            ShapeFile::Sphere {
+                material,
+                center,
+                radius,
+            } => {
+                let m = self.material_id(path, material)?;
+                let sphere = Sphere {
+                    center: check::finite(&field("center"), *center)?,
+                    radius: check::positive(&field("radius"), *radius)?,
+                };
+                self.push(Shape::Sphere(sphere), m, object);
+            }
+            ShapeFile::Quad {
+                material,
+                origin,
+                edge_u,
+                edge_v,
+            } => {
+                let m = self.material_id(path, material)?;
+                self.push(
+                    Shape::Quad(quad(path, *origin, *edge_u, *edge_v)?),
+                    m,
+                    object,
+                );
+            }
+            ShapeFile::Plane {
+                material,
+                point,
+                normal,
+            } => {
+                let m = self.material_id(path, material)?;
+                let plane = Plane {
+                    point: check::finite(&field("point"), *point)?,
+                    normal: check::direction(&field("normal"), *normal)?,
+                };
+                self.push(Shape::Plane(plane), m, object);
+            }
+            ShapeFile::Box {
+                material,
+                center,
+                size,
+                rotate,
+            } => {
+                let m = self.material_id(path, material)?;
+                let size = Vec3A::from(*size);
+                if !(size.is_finite() && size.min_element() > 0.0) {
+                    return Err(format!(
+                        "{}: expected 3 positive numbers, got {:?}",
+                        field("size"),
+                        size.to_array()
+                    ));
+                }
+                let b = OrientedBox {
+                    center: check::finite(&field("center"), *center)?,
+                    half: size * 0.5,
+                    rotation: rotation(&field("rotate"), *rotate)?,
+                };
+                self.push(Shape::Box(b), m, object);
+            }
+            ShapeFile::Cylinder {
+                material,
+                base,
+                axis,
+                radius,
+                height,
+            } => {
+                let m = self.material_id(path, material)?;
+                let c = Cylinder {
+                    base: check::finite(&field("base"), *base)?,
+                    axis: check::direction(&field("axis"), *axis)?,
+                    radius: check::positive(&field("radius"), *radius)?,
+                    height: check::positive(&field("height"), *height)?,
+                };
+                self.push(Shape::Cylinder(c), m, object);
+            }
+            ShapeFile::Mesh {
+                material,
+                file,
+                scale,
+                rotate,
+                translate,
+            } => {
+                let m = self.material_id(path, material)?;
+                let scale_v = check::finite(&field("scale"), *scale)?;
+                if scale_v.abs().min_element() == 0.0 {
+                    return Err(format!(
+                        "{}: expected 3 non-zero numbers, got {:?}",
+                        field("scale"),
+                        scale_v.to_array()
+                    ));
+                }
+                check::finite(&field("rotate"), *rotate)?;
+                let to_world = placement(
+                    scale_v,
+                    Vec3A::from(*rotate),
+                    check::finite(&field("translate"), *translate)?,
+                );
+                let mesh = load_obj(&self.dir.join(file), to_world)
+                    .map_err(|e| format!("{}: {e}", field("file")))?;
+                if mesh.degenerate > 0 {
+                    self.warnings.push(format!(
+                        "{}: skipped {} degenerate triangles of {file}",
+                        field("file"),
+                        mesh.degenerate
+                    ));
+                }
+                let first_normal = self.normals.len() as u32;
+                for (k, tri) in mesh.triangles.into_iter().enumerate() {
+                    let normals = if mesh.normals.is_some() {
+                        first_normal + k as u32
+                    } else {
+                        NO_NORMALS
+                    };
+                    self.prims.push((
+                        Shape::Triangle(tri),
+                        PrimInfo {
+                            material: m,
+                            object,
+                            normals,
+                        },
+                    ));
+                }
+                self.normals.extend(mesh.normals.unwrap_or_default());
+            }
+        }
+        Ok(())
+    }
+
+    fn light(&mut self, path: &str, object: u32, l: &LightFile) -> Checked<()> {
+        let field = |f: &str| format!("{path}.{f}");
+        let light = match l {
+            LightFile::Point {
+                position,
+                intensity,
+            } => Light::Point {
+                position: check::finite(&field("position"), *position)?,
+                intensity: check::non_negative(&field("intensity"), *intensity)?,
+            },
+            LightFile::Spot {
+                position,
+                look_at,
+                intensity,
+                cutoff_angle,
+                beam_width,
+            } => {
+                let position = check::finite(&field("position"), *position)?;
+                let target = check::finite(&field("look_at"), *look_at)?;
+                let axis = (target - position)
+                    .try_normalize()
+                    .ok_or_else(|| format!("{}: must differ from position", field("look_at")))?;
+                let cutoff = check::angle(&field("cutoff_angle"), *cutoff_angle, 180.0)?;
+                let beam = match beam_width {
+                    Some(b) => check::angle(&field("beam_width"), *b, cutoff_angle.to_owned())?,
+                    None => 0.75 * cutoff,
+                };
+                Light::Spot {
+                    position,
+                    axis,
+                    intensity: check::non_negative(&field("intensity"), *intensity)?,
+                    cutoff,
+                    beam,
+                }
+            }
+            LightFile::Directional {
+                direction,
+                irradiance,
+            } => Light::Directional {
+                direction: check::direction(&field("direction"), *direction)?,
+                irradiance: check::non_negative(&field("irradiance"), *irradiance)?,
+            },
+            LightFile::Sphere {
+                center,
+                radius,
+                radiance,
+            } => Light::Sphere {
+                sphere: Sphere {
+                    center: check::finite(&field("center"), *center)?,
+                    radius: check::positive(&field("radius"), *radius)?,
+                },
+                radiance: check::non_negative(&field("radiance"), *radiance)?,
+            },
+            LightFile::Quad {
+                origin,
+                edge_u,
+                edge_v,
+                radiance,
+            } => Light::Quad {
+                quad: quad(path, *origin, *edge_u, *edge_v)?,
+                radiance: check::non_negative(&field("radiance"), *radiance)?,
+            },
+        };
+        let emitter = match light {
+            Light::Sphere { sphere, .. } => Some(Shape::Sphere(sphere)),
+            Light::Quad { quad, .. } => Some(Shape::Quad(quad)),
+            _ => None,
+        };
+        if let Some(shape) = emitter {
+            let m = self.materials.len() as u32;
+            self.materials.push(Material::Emitter {
+                light: self.lights.len() as u32,
+            });
+            self.push(shape, m, object);
+        }
+        self.lights.push(light);
+        Ok(())
+    }
+}
+
+fn camera(c: &CameraFile) -> Checked<Camera> {
+    if c.model != "pinhole" {
+        return Err(format!(
+            "camera.model: expected \"pinhole\" (thin lens is not implemented yet), got {:?}",
+            c.model
+        ));
+    }
+    let position = check::finite("camera.position", c.position)?;
+    let look_at = check::finite("camera.look_at", c.look_at)?;
+    let up = check::direction("camera.up", c.up)?;
+    if !(c.fov.is_finite() && c.fov > 0.0 && c.fov < 180.0) {
+        return Err(format!(
+            "camera.fov: expected a full horizontal field of view in (0, 180) degrees, got {}",
+            c.fov
+        ));
+    }
+    if (look_at - position).length_squared() == 0.0 {
+        return Err("camera.look_at: must differ from camera.position".into());
+    }
+    Camera::look_at(position, look_at, up, c.fov)
+        .ok_or_else(|| "camera.up: must not be parallel to the view direction".into())
+}
+
+fn material(path: &str, m: &MaterialFile) -> Checked<Material> {
+    Ok(match m {
+        MaterialFile::Diffuse { albedo } => Material::Diffuse {
+            albedo: check::reflectance(&format!("{path}.albedo"), *albedo)?,
+        },
+        MaterialFile::Mirror { reflectance } => Material::Mirror {
+            reflectance: check::reflectance(&format!("{path}.reflectance"), *reflectance)?,
+        },
+        MaterialFile::Dielectric { ior, absorption } => Material::Dielectric {
+            ior: check::positive(&format!("{path}.ior"), *ior)?,
+            absorption: check::non_negative(&format!("{path}.absorption"), *absorption)?,
+        },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_and_column_count_from_one() {
+        assert_eq!(line_col("a\nbc\nd", 0), (1, 1));
+        assert_eq!(line_col("a\nbc\nd", 3), (2, 2));
+        assert_eq!(line_col("a\nbc\nd", 5), (3, 1));
+    }
+}

@@ -1,0 +1,108 @@
+//! OBJ meshes (via tobj) placed into the world by scale, rotation and translation.
+
+use crate::geometry::Triangle;
+use glam::{Affine3A, Mat3A, Vec3A};
+use std::path::Path;
+
+/// Triangles of one mesh in world space, with per-corner unit normals when the OBJ has them.
+pub struct Mesh {
+    /// World-space triangles.
+    pub triangles: Vec<Triangle>,
+    /// Per-triangle corner normals, parallel to `triangles`, when the file has vertex normals.
+    pub normals: Option<Vec<[Vec3A; 3]>>,
+    /// Triangles dropped because they have no area or non-finite vertices.
+    pub degenerate: usize,
+}
+
+/// The placement `translate * rotate(z) * rotate(y) * rotate(x) * scale`.
+pub fn placement(scale: Vec3A, rotate_degrees: Vec3A, translate: Vec3A) -> Affine3A {
+    let r = glam::Quat::from_euler(
+        glam::EulerRot::ZYX,
+        rotate_degrees.z.to_radians(),
+        rotate_degrees.y.to_radians(),
+        rotate_degrees.x.to_radians(),
+    );
+    Affine3A::from_scale_rotation_translation(scale.into(), r, translate.into())
+}
+
+/// Loads `path` and moves it by `to_world`. The error string says what went wrong.
+pub fn load_obj(path: &Path, to_world: Affine3A) -> Result<Mesh, String> {
+    if !path.is_file() {
+        return Err(format!(
+            "cannot read OBJ file {}: no such file",
+            path.display()
+        ));
+    }
+    let (models, _materials) = tobj::load_obj(path, &tobj::GPU_LOAD_OPTIONS)
+        .map_err(|e| format!("cannot load OBJ file {}: {e}", path.display()))?;
+    let normal_matrix: Mat3A = to_world.matrix3.inverse().transpose();
+    let has_normals = !models.is_empty() && models.iter().all(|m| !m.mesh.normals.is_empty());
+    let mut triangles = Vec::new();
+    let mut normals = Vec::new();
+    let mut degenerate = 0;
+    for model in &models {
+        let mesh = &model.mesh;
+        let fetch = |data: &[f32], i: u32| -> Option<Vec3A> {
+            let i = 3 * i as usize;
+            data.get(i..i + 3).map(Vec3A::from_slice)
+        };
+        for face in mesh.indices.chunks_exact(3) {
+            let face = [face[0], face[1], face[2]];
+            let corners =
+                face.map(|i| fetch(&mesh.positions, i).map(|p| to_world.transform_point3a(p)));
+            let [Some(v0), Some(v1), Some(v2)] = corners else {
+                return Err(format!(
+                    "{}: model {:?} has a face index out of range",
+                    path.display(),
+                    model.name
+                ));
+            };
+            let tri = Triangle { v0, v1, v2 };
+            let n = face
+                .map(|i| fetch(&mesh.normals, i).map(|n| (normal_matrix * n).normalize_or_zero()));
+            let normals_ok = n
+                .iter()
+                .all(|n| n.is_some_and(|n| n != Vec3A::ZERO && n.is_finite()));
+            let finite = v0.is_finite() && v1.is_finite() && v2.is_finite();
+            if !finite
+                || !(tri.area() > 0.0)
+                || !tri.normal().is_finite()
+                || (has_normals && !normals_ok)
+            {
+                degenerate += 1;
+                continue;
+            }
+            triangles.push(tri);
+            if has_normals {
+                normals.push(n.map(|n| n.unwrap_or(Vec3A::ZERO)));
+            }
+        }
+    }
+    if triangles.is_empty() {
+        return Err(format!(
+            "OBJ file {} contains no usable triangles",
+            path.display()
+        ));
+    }
+    Ok(Mesh {
+        triangles,
+        normals: has_normals.then_some(normals),
+        degenerate,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn placement_scales_then_rotates_then_translates() {
+        let m = placement(
+            Vec3A::splat(2.0),
+            Vec3A::new(0.0, 90.0, 0.0),
+            Vec3A::new(0.0, 1.0, 0.0),
+        );
+        let p = m.transform_point3a(Vec3A::X);
+        assert!((p - Vec3A::new(0.0, 1.0, -2.0)).length() < 1e-5, "{p}");
+    }
+}

@@ -1,0 +1,35 @@
+//! A scene ready to render: camera, settings, materials, lights and the BVH, built from a
+//! TOML scene file (see `scenes/README.md`).
+
+mod build;
+mod camera;
+pub mod file;
+mod light;
+mod material;
+mod mesh;
+mod settings;
+
+pub use build::{load, parse};
+pub use camera::Camera;
+pub use light::Light;
+pub use material::Material;
+pub use mesh::{Mesh, load_obj, placement};
+pub use settings::RenderSettings;
+
+use crate::accel::Accel;
+
+/// Everything a pass needs to know about a scene.
+pub struct Scene {
+    /// The camera.
+    pub camera: Camera,
+    /// Image and sampling settings (the CLI may override them).
+    pub settings: RenderSettings,
+    /// Materials; `PrimInfo::material` indexes this.
+    pub materials: Vec<Material>,
+    /// Lights; `Material::Emitter::light` indexes this.
+    pub lights: Vec<Light>,
+    /// Geometry.
+    pub accel: Accel,
+    /// Notes for the user (e.g. skipped degenerate triangles).
+    pub warnings: Vec<String>,
+}

@@ -1,0 +1,73 @@
+//! Render settings and their limits.
+
+/// Image size and sampling. Checked by `validate` after any override.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Maximum specular bounces along a camera path.
+    pub max_depth: u32,
+    /// Adaptive recursion cut-off on a branch's weight.
+    pub threshold: f32,
+    /// Random seed.
+    pub seed: u64,
+    /// PNG exposure in stops.
+    pub exposure: f32,
+}
+
+/// Largest accepted image side, in pixels.
+pub const MAX_SIDE: u32 = 16384;
+/// Largest accepted pixel count.
+pub const MAX_PIXELS: u64 = 64 << 20;
+/// Largest accepted samples per pixel.
+pub const MAX_SPP: u32 = 1 << 20;
+/// Largest accepted recursion depth.
+pub const MAX_DEPTH: u32 = 256;
+
+impl RenderSettings {
+    /// Says what is out of range, as `field: expected ...`.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [("width", self.width), ("height", self.height)] {
+            if !(1..=MAX_SIDE).contains(&v) {
+                return Err(format!(
+                    "render.{name}: expected 1 to {MAX_SIDE} pixels, got {v}"
+                ));
+            }
+        }
+        let pixels = self.width as u64 * self.height as u64;
+        if pixels > MAX_PIXELS {
+            return Err(format!(
+                "render.width x render.height: expected at most {MAX_PIXELS} pixels, got {pixels}"
+            ));
+        }
+        if !(1..=MAX_SPP).contains(&self.spp) {
+            return Err(format!(
+                "render.spp: expected 1 to {MAX_SPP} samples per pixel, got {}",
+                self.spp
+            ));
+        }
+        if self.max_depth > MAX_DEPTH {
+            return Err(format!(
+                "render.max_depth: expected at most {MAX_DEPTH}, got {}",
+                self.max_depth
+            ));
+        }
+        if !(self.threshold.is_finite() && (0.0..1.0).contains(&self.threshold)) {
+            return Err(format!(
+                "render.threshold: expected a number in [0, 1), got {}",
+                self.threshold
+            ));
+        }
+        if !self.exposure.is_finite() {
+            return Err(format!(
+                "render.exposure: expected a finite number of stops, got {}",
+                self.exposure
+            ));
+        }
+        Ok(())
+    }
+}
