@@ -1,6 +1,6 @@
 //! Scene file -> Scene: parse the TOML, check every field, place meshes, build the BVH.
 
-use super::file::{CameraFile, LightFile, MaterialFile, SceneFile, ShapeFile, Triple};
+use super::file::{self as f, CameraFile, LightFile, MaterialFile, SceneFile, ShapeFile, Triple};
 use super::{Camera, Light, Material, RenderSettings, Scene, load_obj, placement};
 use crate::accel::{Accel, NO_NORMALS, PrimInfo};
 use crate::error::{Error, Result};
@@ -20,11 +20,20 @@ pub fn load(path: &Path) -> Result<Scene> {
 /// Builds a scene from TOML `text`; `path` names it in messages and anchors relative mesh paths.
 pub fn parse(text: &str, path: &Path) -> Result<Scene> {
     let file: SceneFile = toml::from_str(text).map_err(|e| {
+        // a type error inside a tagged entry comes without its key: find it with a second pass
+        let (field, e) = match super::file::locate(text) {
+            Some((field, precise)) => (format!("{field}: "), precise),
+            None => (String::new(), e),
+        };
         let (line, col) = e.span().map_or((1, 1), |s| line_col(text, s.start));
-        Error::input(
-            path,
-            format!("line {line}, column {col}: {}", e.message().trim()),
-        )
+        let message = e
+            .message()
+            .lines()
+            .next()
+            .unwrap_or_default()
+            .trim()
+            .to_string();
+        Error::input(path, format!("{field}line {line}, column {col}: {message}"))
     })?;
     Builder::new(path)
         .scene(file)
@@ -215,11 +224,11 @@ impl<'a> Builder<'a> {
     fn shape(&mut self, path: &str, object: u32, s: &ShapeFile) -> Checked<()> {
         let field = |f: &str| format!("{path}.{f}");
         match s {
-            ShapeFile::Sphere {
+            ShapeFile::Sphere(f::SphereShape {
                 material,
                 center,
                 radius,
-            } => {
+            }) => {
                 let m = self.material_id(path, material)?;
                 let sphere = Sphere {
                     center: check::finite(&field("center"), *center)?,
@@ -227,12 +236,12 @@ impl<'a> Builder<'a> {
                 };
                 self.push(Shape::Sphere(sphere), m, object);
             }
-            ShapeFile::Quad {
+            ShapeFile::Quad(f::QuadShape {
                 material,
                 origin,
                 edge_u,
                 edge_v,
-            } => {
+            }) => {
                 let m = self.material_id(path, material)?;
                 self.push(
                     Shape::Quad(quad(path, *origin, *edge_u, *edge_v)?),
@@ -240,11 +249,11 @@ impl<'a> Builder<'a> {
                     object,
                 );
             }
-            ShapeFile::Plane {
+            ShapeFile::Plane(f::PlaneShape {
                 material,
                 point,
                 normal,
-            } => {
+            }) => {
                 let m = self.material_id(path, material)?;
                 let plane = Plane {
                     point: check::finite(&field("point"), *point)?,
@@ -252,12 +261,12 @@ impl<'a> Builder<'a> {
                 };
                 self.push(Shape::Plane(plane), m, object);
             }
-            ShapeFile::Box {
+            ShapeFile::Box(f::BoxShape {
                 material,
                 center,
                 size,
                 rotate,
-            } => {
+            }) => {
                 let m = self.material_id(path, material)?;
                 let size = Vec3A::from(*size);
                 if !(size.is_finite() && size.min_element() > 0.0) {
@@ -274,13 +283,13 @@ impl<'a> Builder<'a> {
                 };
                 self.push(Shape::Box(b), m, object);
             }
-            ShapeFile::Cylinder {
+            ShapeFile::Cylinder(f::CylinderShape {
                 material,
                 base,
                 axis,
                 radius,
                 height,
-            } => {
+            }) => {
                 let m = self.material_id(path, material)?;
                 let c = Cylinder {
                     base: check::finite(&field("base"), *base)?,
@@ -290,13 +299,13 @@ impl<'a> Builder<'a> {
                 };
                 self.push(Shape::Cylinder(c), m, object);
             }
-            ShapeFile::Mesh {
+            ShapeFile::Mesh(f::MeshShape {
                 material,
                 file,
                 scale,
                 rotate,
                 translate,
-            } => {
+            }) => {
                 let m = self.material_id(path, material)?;
                 let scale_v = check::finite(&field("scale"), *scale)?;
                 if scale_v.abs().min_element() == 0.0 {
@@ -346,20 +355,20 @@ impl<'a> Builder<'a> {
     fn light(&mut self, path: &str, object: u32, l: &LightFile) -> Checked<()> {
         let field = |f: &str| format!("{path}.{f}");
         let light = match l {
-            LightFile::Point {
+            LightFile::Point(f::PointLight {
                 position,
                 intensity,
-            } => Light::Point {
+            }) => Light::Point {
                 position: check::finite(&field("position"), *position)?,
                 intensity: check::non_negative(&field("intensity"), *intensity)?,
             },
-            LightFile::Spot {
+            LightFile::Spot(f::SpotLight {
                 position,
                 look_at,
                 intensity,
                 cutoff_angle,
                 beam_width,
-            } => {
+            }) => {
                 let position = check::finite(&field("position"), *position)?;
                 let target = check::finite(&field("look_at"), *look_at)?;
                 let axis = (target - position)
@@ -378,30 +387,30 @@ impl<'a> Builder<'a> {
                     beam,
                 }
             }
-            LightFile::Directional {
+            LightFile::Directional(f::DirectionalLight {
                 direction,
                 irradiance,
-            } => Light::Directional {
+            }) => Light::Directional {
                 direction: check::direction(&field("direction"), *direction)?,
                 irradiance: check::non_negative(&field("irradiance"), *irradiance)?,
             },
-            LightFile::Sphere {
+            LightFile::Sphere(f::SphereLight {
                 center,
                 radius,
                 radiance,
-            } => Light::Sphere {
+            }) => Light::Sphere {
                 sphere: Sphere {
                     center: check::finite(&field("center"), *center)?,
                     radius: check::positive(&field("radius"), *radius)?,
                 },
                 radiance: check::non_negative(&field("radiance"), *radiance)?,
             },
-            LightFile::Quad {
+            LightFile::Quad(f::QuadLight {
                 origin,
                 edge_u,
                 edge_v,
                 radiance,
-            } => Light::Quad {
+            }) => Light::Quad {
                 quad: quad(path, *origin, *edge_u, *edge_v)?,
                 radiance: check::non_negative(&field("radiance"), *radiance)?,
             },
@@ -448,16 +457,18 @@ fn camera(c: &CameraFile) -> Checked<Camera> {
 
 fn material(path: &str, m: &MaterialFile) -> Checked<Material> {
     Ok(match m {
-        MaterialFile::Diffuse { albedo } => Material::Diffuse {
+        MaterialFile::Diffuse(f::DiffuseMaterial { albedo }) => Material::Diffuse {
             albedo: check::reflectance(&format!("{path}.albedo"), *albedo)?,
         },
-        MaterialFile::Mirror { reflectance } => Material::Mirror {
+        MaterialFile::Mirror(f::MirrorMaterial { reflectance }) => Material::Mirror {
             reflectance: check::reflectance(&format!("{path}.reflectance"), *reflectance)?,
         },
-        MaterialFile::Dielectric { ior, absorption } => Material::Dielectric {
-            ior: check::positive(&format!("{path}.ior"), *ior)?,
-            absorption: check::non_negative(&format!("{path}.absorption"), *absorption)?,
-        },
+        MaterialFile::Dielectric(f::DielectricMaterial { ior, absorption }) => {
+            Material::Dielectric {
+                ior: check::positive(&format!("{path}.ior"), *ior)?,
+                absorption: check::non_negative(&format!("{path}.absorption"), *absorption)?,
+            }
+        }
     })
 }
 

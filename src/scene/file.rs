@@ -3,6 +3,32 @@
 
 use serde::Deserialize;
 use std::collections::BTreeMap;
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
+
+/// An internally tagged enum (`type = "..."`) of newtype variants, plus `diagnose`, which
+/// deserialises one entry's table as the variant's own struct. serde buffers tagged content and
+/// so loses TOML spans; the second, untagged pass recovers the exact line and column of an error.
+macro_rules! tagged {
+    ($(#[$m:meta])* $name:ident { $($(#[$vm:meta])* $variant:ident($ty:ty) = $tag:literal,)* }) => {
+        $(#[$m])*
+        #[derive(Debug, Deserialize)]
+        #[serde(tag = "type")]
+        pub enum $name {
+            $($(#[$vm])* #[serde(rename = $tag)] $variant($ty),)*
+        }
+
+        impl $name {
+            /// The error in `table` (an entry of type `kind`, without its `type` key), if any.
+            fn diagnose(kind: &str, table: Spanned<DeTable<'_>>) -> Option<toml::de::Error> {
+                match kind {
+                    $($tag => <$ty>::deserialize(toml::de::Deserializer::from(table)).err(),)*
+                    _ => None,
+                }
+            }
+        }
+    };
+}
 
 /// Three numbers: a position, a direction or an RGB triple.
 pub type Triple = [f32; 3];
@@ -87,167 +113,283 @@ fn y_up() -> Triple {
     [0.0, 1.0, 0.0]
 }
 
-/// One `[materials.NAME]` table.
+tagged! {
+    /// One `[materials.NAME]` table.
+    MaterialFile {
+        /// Lambertian reflector.
+        Diffuse(DiffuseMaterial) = "diffuse",
+        /// Perfect specular reflector.
+        Mirror(MirrorMaterial) = "mirror",
+        /// Smooth glass-like interface with exact Fresnel.
+        Dielectric(DielectricMaterial) = "dielectric",
+    }
+}
+
+/// Lambertian reflector.
 #[derive(Debug, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum MaterialFile {
-    /// Lambertian reflector.
-    Diffuse {
-        /// Reflectance per channel, in [0, 1].
-        albedo: Triple,
-    },
-    /// Perfect specular reflector.
-    Mirror {
-        /// Reflectance per channel, in [0, 1].
-        #[serde(default = "ones")]
-        reflectance: Triple,
-    },
-    /// Smooth glass-like interface with exact Fresnel.
-    Dielectric {
-        /// Index of refraction against the outside medium (1.0).
-        ior: f32,
-        /// Beer–Lambert absorption coefficient inside, per metre per channel.
-        #[serde(default)]
-        absorption: Triple,
-    },
+#[serde(deny_unknown_fields)]
+pub struct DiffuseMaterial {
+    /// Reflectance per channel, in [0, 1].
+    pub albedo: Triple,
+}
+
+/// Perfect specular reflector.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MirrorMaterial {
+    /// Reflectance per channel, in [0, 1].
+    #[serde(default = "ones")]
+    pub reflectance: Triple,
+}
+
+/// Smooth glass-like interface with exact Fresnel.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DielectricMaterial {
+    /// Index of refraction against the outside medium (1.0).
+    pub ior: f32,
+    /// Beer–Lambert absorption coefficient inside, per metre per channel.
+    #[serde(default)]
+    pub absorption: Triple,
 }
 
 fn ones() -> Triple {
     [1.0; 3]
 }
 
-/// One `[[lights]]` entry.
+tagged! {
+    /// One `[[lights]]` entry.
+    LightFile {
+        /// Isotropic point light.
+        Point(PointLight) = "point",
+        /// Point light limited to a cone.
+        Spot(SpotLight) = "spot",
+        /// Parallel light from infinitely far away.
+        Directional(DirectionalLight) = "directional",
+        /// Lambertian spherical emitter.
+        Sphere(SphereLight) = "sphere",
+        /// One-sided Lambertian parallelogram emitter; it emits toward `edge_u x edge_v`.
+        Quad(QuadLight) = "quad",
+    }
+}
+
+/// Isotropic point light.
 #[derive(Debug, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum LightFile {
-    /// Isotropic point light.
-    Point {
-        /// Position (m).
-        position: Triple,
-        /// Radiant intensity, W/sr per channel.
-        intensity: Triple,
-    },
-    /// Point light limited to a cone.
-    Spot {
-        /// Position (m).
-        position: Triple,
-        /// A point the spot is aimed at (m).
-        look_at: Triple,
-        /// Radiant intensity on the axis, W/sr per channel.
-        intensity: Triple,
-        /// Half-angle of the cone in degrees; nothing is emitted outside it.
-        #[serde(default = "default_cutoff")]
-        cutoff_angle: f32,
-        /// Half-angle in degrees inside which the intensity is full; it falls linearly in angle
-        /// from there to `cutoff_angle`. Default: 3/4 of `cutoff_angle`.
-        beam_width: Option<f32>,
-    },
-    /// Parallel light from infinitely far away.
-    Directional {
-        /// Direction the light travels.
-        direction: Triple,
-        /// Irradiance on a plane perpendicular to `direction`, W/m^2 per channel.
-        irradiance: Triple,
-    },
-    /// Lambertian spherical emitter.
-    Sphere {
-        /// Centre (m).
-        center: Triple,
-        /// Radius (m).
-        radius: f32,
-        /// Emitted radiance, W sr^-1 m^-2 per channel.
-        radiance: Triple,
-    },
-    /// One-sided Lambertian parallelogram emitter; it emits toward `edge_u x edge_v`.
-    Quad {
-        /// One corner (m).
-        origin: Triple,
-        /// First edge from `origin` (m).
-        edge_u: Triple,
-        /// Second edge from `origin` (m).
-        edge_v: Triple,
-        /// Emitted radiance, W sr^-1 m^-2 per channel.
-        radiance: Triple,
-    },
+#[serde(deny_unknown_fields)]
+pub struct PointLight {
+    /// Position (m).
+    pub position: Triple,
+    /// Radiant intensity, W/sr per channel.
+    pub intensity: Triple,
+}
+
+/// Point light limited to a cone.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpotLight {
+    /// Position (m).
+    pub position: Triple,
+    /// A point the spot is aimed at (m).
+    pub look_at: Triple,
+    /// Radiant intensity on the axis, W/sr per channel.
+    pub intensity: Triple,
+    /// Half-angle of the cone in degrees; nothing is emitted outside it.
+    #[serde(default = "default_cutoff")]
+    pub cutoff_angle: f32,
+    /// Half-angle in degrees inside which the intensity is full; it falls linearly in angle
+    /// from there to `cutoff_angle`. Default: 3/4 of `cutoff_angle`.
+    pub beam_width: Option<f32>,
+}
+
+/// Parallel light from infinitely far away.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DirectionalLight {
+    /// Direction the light travels.
+    pub direction: Triple,
+    /// Irradiance on a plane perpendicular to `direction`, W/m^2 per channel.
+    pub irradiance: Triple,
+}
+
+/// Lambertian spherical emitter.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereLight {
+    /// Centre (m).
+    pub center: Triple,
+    /// Radius (m).
+    pub radius: f32,
+    /// Emitted radiance, W sr^-1 m^-2 per channel.
+    pub radiance: Triple,
+}
+
+/// One-sided Lambertian parallelogram emitter; it emits toward `edge_u x edge_v`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadLight {
+    /// One corner (m).
+    pub origin: Triple,
+    /// First edge from `origin` (m).
+    pub edge_u: Triple,
+    /// Second edge from `origin` (m).
+    pub edge_v: Triple,
+    /// Emitted radiance, W sr^-1 m^-2 per channel.
+    pub radiance: Triple,
 }
 
 fn default_cutoff() -> f32 {
     20.0
 }
 
-/// One `[[shapes]]` entry.
+tagged! {
+    /// One `[[shapes]]` entry.
+    ShapeFile {
+        /// A sphere.
+        Sphere(SphereShape) = "sphere",
+        /// A parallelogram; its normal is along `edge_u x edge_v`.
+        Quad(QuadShape) = "quad",
+        /// An infinite plane.
+        Plane(PlaneShape) = "plane",
+        /// A box, rotated about its centre.
+        Box(BoxShape) = "box",
+        /// An open cylinder (a tube without caps).
+        Cylinder(CylinderShape) = "cylinder",
+        /// A triangle mesh from an OBJ file.
+        Mesh(MeshShape) = "mesh",
+    }
+}
+
+/// A sphere.
 #[derive(Debug, Deserialize)]
-#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-pub enum ShapeFile {
-    /// A sphere.
-    Sphere {
-        /// Material name.
-        material: String,
-        /// Centre (m).
-        center: Triple,
-        /// Radius (m).
-        radius: f32,
-    },
-    /// A parallelogram; its normal is along `edge_u x edge_v`.
-    Quad {
-        /// Material name.
-        material: String,
-        /// One corner (m).
-        origin: Triple,
-        /// First edge (m).
-        edge_u: Triple,
-        /// Second edge (m).
-        edge_v: Triple,
-    },
-    /// An infinite plane.
-    Plane {
-        /// Material name.
-        material: String,
-        /// A point on the plane (m).
-        point: Triple,
-        /// Normal.
-        normal: Triple,
-    },
-    /// A box, rotated about its centre.
-    Box {
-        /// Material name.
-        material: String,
-        /// Centre (m).
-        center: Triple,
-        /// Full extents along the box's own axes (m).
-        size: Triple,
-        /// Rotation in degrees about x, then y, then z.
-        #[serde(default)]
-        rotate: Triple,
-    },
-    /// An open cylinder (a tube without caps).
-    Cylinder {
-        /// Material name.
-        material: String,
-        /// Centre of the base circle (m).
-        base: Triple,
-        /// Axis direction from the base toward the top.
-        #[serde(default = "y_up")]
-        axis: Triple,
-        /// Radius (m).
-        radius: f32,
-        /// Height along the axis (m).
-        height: f32,
-    },
-    /// A triangle mesh from an OBJ file.
-    Mesh {
-        /// Material name.
-        material: String,
-        /// Path of the OBJ file, relative to the scene file.
-        file: String,
-        /// Scale factors along x, y, z (applied first).
-        #[serde(default = "ones")]
-        scale: Triple,
-        /// Rotation in degrees about x, then y, then z (applied second).
-        #[serde(default)]
-        rotate: Triple,
-        /// Translation (m) (applied last).
-        #[serde(default)]
-        translate: Triple,
-    },
+#[serde(deny_unknown_fields)]
+pub struct SphereShape {
+    /// Material name.
+    pub material: String,
+    /// Centre (m).
+    pub center: Triple,
+    /// Radius (m).
+    pub radius: f32,
+}
+
+/// A parallelogram; its normal is along `edge_u x edge_v`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadShape {
+    /// Material name.
+    pub material: String,
+    /// One corner (m).
+    pub origin: Triple,
+    /// First edge (m).
+    pub edge_u: Triple,
+    /// Second edge (m).
+    pub edge_v: Triple,
+}
+
+/// An infinite plane.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneShape {
+    /// Material name.
+    pub material: String,
+    /// A point on the plane (m).
+    pub point: Triple,
+    /// Normal.
+    pub normal: Triple,
+}
+
+/// A box, rotated about its centre.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxShape {
+    /// Material name.
+    pub material: String,
+    /// Centre (m).
+    pub center: Triple,
+    /// Full extents along the box's own axes (m).
+    pub size: Triple,
+    /// Rotation in degrees about x, then y, then z.
+    #[serde(default)]
+    pub rotate: Triple,
+}
+
+/// An open cylinder (a tube without caps).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderShape {
+    /// Material name.
+    pub material: String,
+    /// Centre of the base circle (m).
+    pub base: Triple,
+    /// Axis direction from the base toward the top.
+    #[serde(default = "y_up")]
+    pub axis: Triple,
+    /// Radius (m).
+    pub radius: f32,
+    /// Height along the axis (m).
+    pub height: f32,
+}
+
+/// A triangle mesh from an OBJ file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshShape {
+    /// Material name.
+    pub material: String,
+    /// Path of the OBJ file, relative to the scene file.
+    pub file: String,
+    /// Scale factors along x, y, z (applied first).
+    #[serde(default = "ones")]
+    pub scale: Triple,
+    /// Rotation in degrees about x, then y, then z (applied second).
+    #[serde(default)]
+    pub rotate: Triple,
+    /// Translation (m) (applied last).
+    #[serde(default)]
+    pub translate: Triple,
+}
+
+/// Finds the entry and key of a deserialisation error that serde reported without a precise
+/// location: returns the entry's path with the key (e.g. `shapes[1].radius`) and the error.
+pub fn locate(text: &str) -> Option<(String, toml::de::Error)> {
+    type Diagnose = fn(&str, Spanned<DeTable<'_>>) -> Option<toml::de::Error>;
+    let doc = DeTable::parse(text).ok()?.into_inner();
+    let mut entries: Vec<(String, &Spanned<DeValue<'_>>, Diagnose)> = Vec::new();
+    for (section, diagnose) in [
+        ("lights", LightFile::diagnose as Diagnose),
+        ("shapes", ShapeFile::diagnose),
+    ] {
+        if let Some(items) = doc.get(section).and_then(|v| v.get_ref().as_array()) {
+            entries.extend(
+                items
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| (format!("{section}[{i}]"), v, diagnose)),
+            );
+        }
+    }
+    if let Some(materials) = doc.get("materials").and_then(|v| v.get_ref().as_table()) {
+        entries.extend(materials.iter().map(|(k, v)| {
+            (
+                format!("materials.{}", k.get_ref()),
+                v,
+                MaterialFile::diagnose as Diagnose,
+            )
+        }));
+    }
+    entries.into_iter().find_map(|(path, value, diagnose)| {
+        let table = value.get_ref().as_table()?;
+        let kind = table.get("type")?.get_ref().as_str()?;
+        let rest: DeTable<'_> = table
+            .iter()
+            .filter(|(k, _)| k.get_ref() != "type")
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        let err = diagnose(kind, Spanned::new(value.span(), rest))?;
+        let at = err.span().map_or(0, |s| s.start);
+        let key = table
+            .iter()
+            .find(|(k, v)| k.span().contains(&at) || v.span().contains(&at))
+            .map(|(k, _)| k.get_ref().to_string());
+        Some((key.map_or(path.clone(), |k| format!("{path}.{k}")), err))
+    })
 }
