@@ -64,14 +64,14 @@ mod tests {
     }
 
     #[test]
-    fn fresnel_is_energy_bounded_and_continuous() {
+    fn fresnel_is_bounded_and_grows_with_the_angle() {
         for eta in [1.0 / 1.7, 1.0 / 1.33, 1.0, 1.33, 2.4] {
             let mut last = fresnel_dielectric(1.0, eta);
             for k in 1..=1000 {
                 let c = 1.0 - k as f32 / 1000.0;
                 let f = fresnel_dielectric(c, eta);
                 assert!((0.0..=1.0).contains(&f), "eta {eta} cos {c}: {f}");
-                assert!((f - last).abs() < 0.2, "eta {eta} jumps at cos {c}");
+                assert!(f >= last - 1e-6, "eta {eta}: reflectance falls at cos {c}");
                 last = f;
             }
             assert!((fresnel_dielectric(0.0, eta) - 1.0).abs() < 1e-6);

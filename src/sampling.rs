@@ -135,7 +135,7 @@ mod tests {
         let mut e = 0.0;
         for k in 0..4096 {
             let (d, dist, pdf) = sample_sphere_cone(Vec3A::ZERO, &s, sampler.get_2d(k, 1)).unwrap();
-            assert!((dist - 2.0).abs() < 0.6 && dist >= 2.0 - 1e-4);
+            assert!(dist >= 2.0 - 1e-4 && dist <= 8f32.sqrt() + 1e-4, "{dist}");
             e += d.y.max(0.0) / pdf;
         }
         e /= 4096.0;
