@@ -127,7 +127,7 @@ fn quad(path: &str, origin: Triple, edge_u: Triple, edge_v: Triple) -> Checked<Q
         edge_v: check::finite(&format!("{path}.edge_v"), edge_v)?,
     };
     let scale = q.edge_u.length() * q.edge_v.length();
-    if !(q.area() > 1e-6 * scale) || !q.normal().is_finite() {
+    if q.area() <= 1e-6 * scale || !q.normal().is_finite() {
         return Err(format!(
             "{path}: edge_u and edge_v span no area (zero-area quad)"
         ));

@@ -63,12 +63,8 @@ pub fn load_obj(path: &Path, to_world: Affine3A) -> Result<Mesh, String> {
             let normals_ok = n
                 .iter()
                 .all(|n| n.is_some_and(|n| n != Vec3A::ZERO && n.is_finite()));
-            let finite = v0.is_finite() && v1.is_finite() && v2.is_finite();
-            if !finite
-                || !(tri.area() > 0.0)
-                || !tri.normal().is_finite()
-                || (has_normals && !normals_ok)
-            {
+            let usable = v0.is_finite() && v1.is_finite() && v2.is_finite() && tri.area() > 0.0;
+            if !usable || !tri.normal().is_finite() || (has_normals && !normals_ok) {
                 degenerate += 1;
                 continue;
             }
