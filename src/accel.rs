@@ -63,12 +63,19 @@ impl Accel {
         let (bounded, unbounded): (Vec<_>, Vec<_>) =
             prims.into_iter().partition(|(s, _)| s.aabb().is_some());
         let aabbs: Vec<Aabb> = bounded.iter().filter_map(|(s, _)| s.aabb()).collect();
-        let bvh = (!aabbs.is_empty()).then(|| {
+        // obvhs's parallel leaf collapse orders primitives by thread timing; one thread makes
+        // the BVH, and so the winner of exact-tie hits, the same on every run.
+        let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build();
+        let build = || {
             build_cwbvh(
                 &aabbs,
                 BvhBuildParams::medium_build(),
                 &mut Duration::default(),
             )
+        };
+        let bvh = (!aabbs.is_empty()).then(|| match &one_thread {
+            Ok(pool) => pool.install(build),
+            Err(_) => build(),
         });
         let order: Vec<usize> = match &bvh {
             Some(b) => b.primitive_indices.iter().map(|&i| i as usize).collect(),

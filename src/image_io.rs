@@ -88,14 +88,20 @@ pub fn write(image: &Image, path: &Path, exposure: f32) -> Result<()> {
     write_atomically(path, |tmp| match format {
         Format::Exr => {
             let w = image.width as usize;
-            exr::prelude::write_rgb_file(tmp, w, image.height as usize, |x, y| {
+            use exr::prelude::{SpecificChannels, Vec2, WritableImage};
+            let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
                 let p = image.pixels[y * w + x];
                 (p.x, p.y, p.z)
-            })
-            .map_err(|e| Error::Encode {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })
+            });
+            // sequential compression writes the blocks in order: the same image, the same bytes
+            exr::prelude::Image::from_channels((w, image.height as usize), channels)
+                .write()
+                .non_parallel()
+                .to_file(tmp)
+                .map_err(|e| Error::Encode {
+                    path: path.to_path_buf(),
+                    message: e.to_string(),
+                })
         }
         Format::Png => {
             let png = image::RgbImage::from_fn(image.width, image.height, |x, y| {
