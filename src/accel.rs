@@ -20,6 +20,23 @@ pub struct PrimInfo {
     pub object: u32,
     /// Index into the corner-normal table, or `NO_NORMALS`.
     pub normals: u32,
+    /// First lightmap patch of its object, or `lightmap::NO_PATCH`.
+    pub patch: u32,
+    /// Index of the triangle within its mesh (0 for other shapes).
+    pub local: u32,
+}
+
+impl PrimInfo {
+    /// A primitive of `object` with `material`, no vertex normals and no patch yet.
+    pub fn new(material: u32, object: u32) -> Self {
+        PrimInfo {
+            material,
+            object,
+            normals: NO_NORMALS,
+            patch: crate::lightmap::NO_PATCH,
+            local: 0,
+        }
+    }
 }
 
 /// `PrimInfo::normals` of a primitive shaded by its geometric normal.
@@ -45,6 +62,8 @@ pub struct SurfaceHit {
     pub ns: Vec3A,
     /// Who the primitive belongs to.
     pub info: PrimInfo,
+    /// Primitive slot (for `Accel::shape`).
+    pub slot: u32,
 }
 
 /// The acceleration structure and the primitives it indexes.
@@ -110,6 +129,12 @@ impl Accel {
         self.bvh.as_ref().map(|b| b.total_aabb)
     }
 
+    /// The shape in `slot`.
+    #[inline]
+    pub fn shape(&self, slot: u32) -> &Shape {
+        &self.shapes[slot as usize]
+    }
+
     /// The nearest hit in `(ray.tmin, ray.tmax)`.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
@@ -165,7 +190,7 @@ impl Accel {
         let info = self.info[slot];
         let along = ray.origin + ray.direction * hit.t;
         if let Shape::Triangle(tri) = shape {
-            return self.triangle_surface(tri, ray, along, info);
+            return self.triangle_surface(tri, ray, along, info, hit.slot);
         }
         let p = match shape {
             Shape::Sphere(s) => s.center + (along - s.center).normalize() * s.radius,
@@ -177,6 +202,7 @@ impl Accel {
             ng,
             ns: ng,
             info,
+            slot: hit.slot,
         }
     }
 
@@ -186,6 +212,7 @@ impl Accel {
         ray: &Ray,
         along: Vec3A,
         info: PrimInfo,
+        slot: u32,
     ) -> SurfaceHit {
         let open = Ray::new(ray.origin, ray.direction, ray.tmin, f32::INFINITY);
         let (b1, b2) = tri
@@ -208,6 +235,12 @@ impl Accel {
             }
             None => ng,
         };
-        SurfaceHit { p, ng, ns, info }
+        SurfaceHit {
+            p,
+            ng,
+            ns,
+            info,
+            slot,
+        }
     }
 }

@@ -25,14 +25,16 @@ pub fn tile_count(width: u32, height: u32) -> u64 {
 }
 
 /// Renders the scene with its settings; `tile_done` is called once per finished tile.
-/// The result depends only on the scene and seed, never on the thread count.
-pub fn render(scene: &Scene, tile_done: &(dyn Fn() + Sync)) -> Image {
+/// `lightmap` is the irradiance of every texel of `scene.layout` (two-pass), or None
+/// (forward-only: plain raytracing, no caustics). The result depends only on the scene, the
+/// lightmap and the seed, never on the thread count.
+pub fn render(scene: &Scene, lightmap: Option<&[Vec3A]>, tile_done: &(dyn Fn() + Sync)) -> Image {
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
     let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
         .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty)))
         .collect();
-    let eye = EyePass { scene };
+    let eye = EyePass { scene, lightmap };
     let done: Vec<Vec<Vec3A>> = tiles
         .par_iter()
         .map(|&(tx, ty)| {
@@ -60,6 +62,7 @@ pub fn render(scene: &Scene, tile_done: &(dyn Fn() + Sync)) -> Image {
 /// Per-render state of the eye pass.
 struct EyePass<'a> {
     scene: &'a Scene,
+    lightmap: Option<&'a [Vec3A]>,
 }
 
 impl EyePass<'_> {
@@ -107,7 +110,7 @@ impl EyePass<'_> {
         match scene.materials[sh.info.material as usize] {
             Material::Emitter { light } => self.emitted(light as usize, d, front),
             Material::Diffuse { albedo } => {
-                albedo * FRAC_1_PI * self.direct(&sh, ng, ns, sampler, k)
+                albedo * FRAC_1_PI * (self.direct(&sh, ng, ns, sampler, k) + self.caustic(&sh))
             }
             Material::Mirror { reflectance } => {
                 let w = weight * reflectance;
@@ -250,6 +253,19 @@ impl EyePass<'_> {
             };
         }
         e
+    }
+
+    /// Irradiance the light pass left at a diffuse point (zero when forward-only).
+    #[inline]
+    fn caustic(&self, sh: &SurfaceHit) -> Vec3A {
+        let Some(e) = self.lightmap else {
+            return Vec3A::ZERO;
+        };
+        let layout = &self.scene.layout;
+        match layout.coords(self.scene.accel.shape(sh.slot), &sh.info, sh.p) {
+            Some((patch, u, v)) => layout.filtered(e, patch, sh.info.local, u, v),
+            None => Vec3A::ZERO,
+        }
     }
 
     /// True when nothing lies between `origin` and `dist` along `wi`.

@@ -6,6 +6,8 @@ pub mod error; // the error type; input errors map to exit status 2
 pub mod eye_pass; // Whitted recursion from the camera
 pub mod geometry; // ray-shape intersection
 pub mod image_io; // EXR / PNG frames, tone mapping, atomic writes
+pub mod light_pass; // photons from the lights through specular chains into lightmaps
+pub mod lightmap; // patches, texel sums, the EXR store, merging
 pub mod optics; // Fresnel, Snell, reflection, Beer-Lambert
 pub mod sampling; // deterministic streams, stratified samples, light sampling
 pub mod scene; // scene files -> Scene

@@ -1,5 +1,8 @@
 //! The `arvo` command line: parse, call the library, report progress and errors.
 
+use arvo::light_pass::{self, Ledger, LightPassOptions};
+use arvo::lightmap::{self, Lightmap, inspect};
+use arvo::scene::Scene;
 use arvo::{Error, Result, eye_pass, image_io, scene};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -7,7 +10,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-/// arvo: a two-pass (backwards raytracing) renderer for caustic-heavy scenes.
+/// arvo: a two-pass (backwards raytracing) renderer for caustic-heavy scenes. The light pass
+/// shoots photons from the lights through glass and mirrors into per-patch lightmaps on diffuse
+/// surfaces; the eye pass (Whitted raytracing) reads them, so caustics show.
 #[derive(Parser)]
 #[command(version, about, long_about = None)]
 struct Cli {
@@ -17,8 +22,25 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene file to an image (.exr: linear radiance; .png: tone-mapped sRGB).
+    /// Render a scene to an image (.exr: linear radiance; .png: tone-mapped sRGB). Runs the light
+    /// pass, then the eye pass, unless --forward-only or --lightmaps says otherwise.
     Render(RenderArgs),
+    /// Run the light pass alone and store the lightmaps (a multi-layer EXR, one layer per patch).
+    Light(LightArgs),
+    /// Print a table of a lightmap file's patches; optionally write false-colour PNGs.
+    Inspect(InspectArgs),
+    /// Add lightmaps of the same scene shot with different seeds or shards into one.
+    Merge(MergeArgs),
+}
+
+#[derive(Args)]
+struct Common {
+    /// Worker threads (0: one per core). Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Print nothing but errors (no progress bar, no summary).
+    #[arg(short, long)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -38,28 +60,97 @@ struct RenderArgs {
     /// Image height in pixels (overrides render.height; alone, keeps the scene's aspect ratio).
     #[arg(long)]
     height: Option<u32>,
-    /// Random seed (overrides render.seed). The image depends only on scene and seed.
+    /// Random seed of both passes (overrides render.seed). The image depends only on scene
+    /// and seed.
     #[arg(long)]
     seed: Option<u64>,
     /// PNG exposure in stops (overrides render.exposure; ignored for .exr).
     #[arg(long, allow_negative_numbers = true)]
     exposure: Option<f32>,
-    /// Worker threads (0: one per core). The image does not depend on it.
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Plain raytracing: no lightmaps, so light reaching diffuse surfaces through glass or
-    /// mirrors (caustics) is missing. Until the light pass lands this is the only mode.
+    /// Photons for the light pass (overrides lightmap.photons).
+    #[arg(long)]
+    photons: Option<u64>,
+    /// Use this stored lightmap (from `arvo light` or `arvo merge`) instead of running the
+    /// light pass. Refused if it was made for a different scene, unless --force.
+    #[arg(long, conflicts_with_all = ["forward_only", "photons"])]
+    lightmaps: Option<PathBuf>,
+    /// Use --lightmaps even if its scene hash differs from this scene's (its layout must
+    /// still fit).
+    #[arg(long, requires = "lightmaps")]
+    force: bool,
+    /// Plain raytracing: no light pass, no lightmaps, so light reaching diffuse surfaces
+    /// through glass or mirrors (caustics) is missing.
     #[arg(long)]
     forward_only: bool,
-    /// Print nothing but errors (no progress bar, no summary).
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(Args)]
+struct LightArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// Lightmap file to write (.exr).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Photons in the whole run, over all shards (overrides lightmap.photons).
+    #[arg(long)]
+    photons: Option<u64>,
+    /// Seed of the photon streams (overrides render.seed). Lightmaps of different seeds merge.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Shoot only shard I of N (I from 0): a disjoint range of the run's photon batches, for
+    /// spreading one run over processes or machines; `arvo merge` joins the shards.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    shard: Option<(u64, u64)>,
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(Args)]
+struct InspectArgs {
+    /// Lightmap file (.exr from `arvo light` or `arvo merge`).
+    lightmap: PathBuf,
+    /// Also write a false-colour PNG per patch and an atlas.png with a colour scale here.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print the table as JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct MergeArgs {
+    /// Lightmap files of the same scene (different seeds or shards).
+    #[arg(required = true, num_args = 2..)]
+    inputs: Vec<PathBuf>,
+    /// Merged lightmap file to write.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
+}
+
+fn parse_shard(s: &str) -> std::result::Result<(u64, u64), String> {
+    let (i, n) = s.split_once('/').ok_or("expected I/N, e.g. 0/4")?;
+    let (i, n): (u64, u64) = (
+        i.trim().parse().map_err(|e| format!("I: {e}"))?,
+        n.trim().parse().map_err(|e| format!("N: {e}"))?,
+    );
+    if n == 0 || i >= n {
+        return Err(format!("expected 0 <= I < N, got {i}/{n}"));
+    }
+    Ok((i, n))
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(args) => render(&args),
+        Command::Render(a) => render(&a),
+        Command::Light(a) => light(&a),
+        Command::Inspect(a) => inspect_cmd(&a),
+        Command::Merge(a) => merge(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -70,33 +161,70 @@ fn main() -> ExitCode {
     }
 }
 
-fn render(args: &RenderArgs) -> Result<()> {
-    image_io::Format::from_path(&args.output)?;
-    check_output_dir(&args.output)?;
-    let mut scene = scene::load(&args.scene)?;
-    apply_overrides(&mut scene.settings, args);
-    scene
-        .settings
-        .validate()
-        .map_err(|m| Error::input(&args.scene, format!("{m} (after command-line overrides)")))?;
-    if !args.quiet {
+fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Input(format!("--threads {threads}: {e}")))
+}
+
+fn load_scene(path: &Path, quiet: bool) -> Result<Scene> {
+    let scene = scene::load(path)?;
+    if !quiet {
         for w in &scene.warnings {
             eprintln!("warning: {w}");
         }
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads)
-        .build()
-        .map_err(|e| Error::Input(format!("--threads {}: {e}", args.threads)))?;
-    let s = scene.settings;
-    let bar = progress_bar(eye_pass::tile_count(s.width, s.height), args.quiet);
+    Ok(scene)
+}
+
+fn render(args: &RenderArgs) -> Result<()> {
+    image_io::Format::from_path(&args.output)?;
+    check_output_dir(&args.output)?;
+    let quiet = args.common.quiet;
+    let mut scene = load_scene(&args.scene, quiet)?;
+    apply_overrides(&mut scene, args);
+    scene
+        .settings
+        .validate()
+        .map_err(|m| Error::input(&args.scene, format!("{m} (after command-line overrides)")))?;
+    scene
+        .light
+        .validate()
+        .map_err(|m| Error::input(&args.scene, format!("{m} (after command-line overrides)")))?;
+    let pool = thread_pool(args.common.threads)?;
     let start = Instant::now();
-    let image = pool.install(|| eye_pass::render(&scene, &|| bar.inc(1)));
+    let lightmap = if args.forward_only {
+        None
+    } else if let Some(path) = &args.lightmaps {
+        Some(stored_lightmap(&scene, path, args.force)?)
+    } else {
+        let opts = LightPassOptions {
+            photons: scene.light.photons,
+            seed: scene.settings.seed,
+            shard: (0, 1),
+        };
+        Some(pool.install(|| shoot(&scene, &opts, quiet)).0)
+    };
+    let irradiance = lightmap.as_ref().map(|l| l.irradiance(&scene.layout.areas));
+    let s = scene.settings;
+    let bar = progress_bar(
+        "rendering",
+        eye_pass::tile_count(s.width, s.height),
+        "tiles",
+        quiet,
+    );
+    let image = pool.install(|| eye_pass::render(&scene, irradiance.as_deref(), &|| bar.inc(1)));
     bar.finish_and_clear();
     image_io::write(&image, &args.output, s.exposure)?;
-    if !args.quiet {
+    if !quiet {
+        let mode = match (&lightmap, &args.lightmaps) {
+            (None, _) => "forward-only".to_string(),
+            (Some(_), Some(p)) => format!("lightmaps from {}", p.display()),
+            (Some(l), None) => format!("two-pass, {} photons", l.photons),
+        };
         eprintln!(
-            "wrote {} ({}x{}, {} spp, {} primitives, {} threads) in {:.2} s",
+            "wrote {} ({}x{}, {} spp, {mode}, {} primitives, {} threads) in {:.2} s",
             args.output.display(),
             s.width,
             s.height,
@@ -109,7 +237,203 @@ fn render(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-fn apply_overrides(s: &mut scene::RenderSettings, args: &RenderArgs) {
+/// Reads a stored lightmap for `scene`, refusing one of another scene unless `force`.
+fn stored_lightmap(scene: &Scene, path: &Path, force: bool) -> Result<Lightmap> {
+    let (lm, _, _) = lightmap::read(path)?;
+    if lm.scene_hash != scene.hash && !force {
+        return Err(Error::input(
+            path,
+            format!(
+                "lightmap was made for another scene (scene hash {:016x}, this scene {:016x}); re-run `arvo light`, or pass --force",
+                lm.scene_hash, scene.hash
+            ),
+        ));
+    }
+    if lm.quanta.len() != scene.layout.texels() {
+        return Err(Error::input(
+            path,
+            format!(
+                "lightmap has {} texels but this scene's layout has {}: it cannot be used",
+                lm.quanta.len(),
+                scene.layout.texels()
+            ),
+        ));
+    }
+    Ok(lm)
+}
+
+/// The light pass with a progress bar; prints where the flux went unless quiet.
+fn shoot(scene: &Scene, opts: &LightPassOptions, quiet: bool) -> (Lightmap, Ledger) {
+    let batches = light_pass::shard_batches(opts.photons, opts.shard);
+    let bar = progress_bar(
+        "light pass",
+        batches.end - batches.start,
+        "photon batches",
+        quiet,
+    );
+    let start = Instant::now();
+    let (lm, ledger) = light_pass::run(scene, opts, &|| bar.inc(1));
+    bar.finish_and_clear();
+    if !quiet {
+        let q = lm.quantum;
+        let watts = |a: &[u128; 3]| {
+            (0..3).map(|c| a[c] as f64 * q[c]).sum::<f64>() / 3.0 / lm.photons.max(1) as f64
+        };
+        eprintln!(
+            "light pass: {} photons in {:.2} s toward {} specular objects; flux (W, mean of RGB): emitted {:.4}, deposited {:.4}, absorbed {:.4}, escaped {:.4}, direct (dropped) {:.4}",
+            lm.photons,
+            start.elapsed().as_secs_f64(),
+            scene.targets.len(),
+            watts(&ledger.emitted),
+            watts(&ledger.deposited),
+            watts(&ledger.absorbed),
+            watts(&ledger.escaped),
+            watts(&ledger.dropped)
+        );
+    }
+    (lm, ledger)
+}
+
+fn light(args: &LightArgs) -> Result<()> {
+    check_output_dir(&args.output)?;
+    if !args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+    {
+        return Err(Error::input(
+            &args.output,
+            "lightmaps are stored as EXR: expected a file name ending in .exr",
+        ));
+    }
+    let quiet = args.common.quiet;
+    let mut scene = load_scene(&args.scene, quiet)?;
+    scene.light.photons = args.photons.unwrap_or(scene.light.photons);
+    scene
+        .light
+        .validate()
+        .map_err(|m| Error::input(&args.scene, format!("{m} (after command-line overrides)")))?;
+    if scene.layout.patches.is_empty() {
+        return Err(Error::input(
+            &args.scene,
+            "the scene has no diffuse surfaces: there is nothing to light",
+        ));
+    }
+    let opts = LightPassOptions {
+        photons: scene.light.photons,
+        seed: args.seed.unwrap_or(scene.settings.seed),
+        shard: args.shard.unwrap_or((0, 1)),
+    };
+    let pool = thread_pool(args.common.threads)?;
+    let (lm, _) = pool.install(|| shoot(&scene, &opts, quiet));
+    lightmap::write(&args.output, &lm, &scene.layout)?;
+    if !quiet {
+        eprintln!(
+            "wrote {} ({} patches, {} texels)",
+            args.output.display(),
+            scene.layout.patches.len(),
+            scene.layout.texels()
+        );
+    }
+    Ok(())
+}
+
+fn inspect_cmd(args: &InspectArgs) -> Result<()> {
+    let (lm, patches, header) = lightmap::read(&args.lightmap)?;
+    let rows = inspect::summarize(&lm, &patches);
+    if args.json {
+        let doc = serde_json::json!({
+            "file": args.lightmap.display().to_string(),
+            "arvo_version": header.version,
+            "scene_hash": format!("{:016x}", lm.scene_hash),
+            "photons": lm.photons,
+            "photon_batches": lm.batches,
+            "texel_size": header.texel_size,
+            "patches": rows,
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(|e| Error::Input(e.to_string()))?
+        );
+    } else {
+        println!(
+            "{}: scene {:016x}, {} photons, texel size {} m, arvo {}",
+            args.lightmap.display(),
+            lm.scene_hash,
+            lm.photons,
+            header.texel_size,
+            header.version
+        );
+        println!(
+            "{:>5}  {:<34} {:>11} {:>10} {:>12} {:>12} {:>8} {:>10}",
+            "patch", "surface", "texels", "photons", "flux W", "peak W/m2", "noise", "memory"
+        );
+        for r in &rows {
+            let noise = r
+                .relative_noise
+                .map_or("-".into(), |n| format!("{:.1}%", 100.0 * n));
+            println!(
+                "{:>5}  {:<34} {:>11} {:>10} {:>12.4e} {:>12.4e} {:>8} {:>9.1}K",
+                r.patch,
+                r.surface,
+                format!("{}x{}", r.width, r.height),
+                r.photons,
+                r.flux.iter().sum::<f64>() / 3.0,
+                r.peak_irradiance,
+                noise,
+                r.bytes as f64 / 1024.0
+            );
+        }
+    }
+    if let Some(dir) = &args.out {
+        inspect::write_pngs(dir, &patches)?;
+        if !args.json {
+            println!(
+                "wrote {} patch images and atlas.png to {}",
+                patches.len(),
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn merge(args: &MergeArgs) -> Result<()> {
+    check_output_dir(&args.output)?;
+    let mut merged: Option<(Lightmap, Vec<lightmap::StoredPatch>)> = None;
+    let mut texel_size = 0.0;
+    for path in &args.inputs {
+        let (lm, patches, header) = lightmap::read(path)?;
+        match &mut merged {
+            None => {
+                texel_size = header.texel_size;
+                merged = Some((lm, patches));
+            }
+            Some((m, _)) => m
+                .merge(&lm)
+                .map_err(|e| Error::input(path, format!("cannot merge: {e}")))?,
+        }
+    }
+    let (lm, patches) = merged.ok_or_else(|| Error::Input("merge: no input files".into()))?;
+    let metas: Vec<_> = patches.iter().map(|p| p.meta.clone()).collect();
+    let areas: Vec<f32> = patches
+        .iter()
+        .flat_map(|p| p.areas.iter().copied())
+        .collect();
+    lightmap::write_patches(&args.output, &lm, &metas, &areas, texel_size)?;
+    if !args.quiet {
+        eprintln!(
+            "wrote {} ({} photons from {} files)",
+            args.output.display(),
+            lm.photons,
+            args.inputs.len()
+        );
+    }
+    Ok(())
+}
+
+fn apply_overrides(scene: &mut Scene, args: &RenderArgs) {
+    let s = &mut scene.settings;
     let aspect = s.height as f64 / s.width as f64;
     match (args.width, args.height) {
         (Some(w), Some(h)) => (s.width, s.height) = (w, h),
@@ -120,6 +444,7 @@ fn apply_overrides(s: &mut scene::RenderSettings, args: &RenderArgs) {
     s.spp = args.spp.unwrap_or(s.spp);
     s.seed = args.seed.unwrap_or(s.seed);
     s.exposure = args.exposure.unwrap_or(s.exposure);
+    scene.light.photons = args.photons.unwrap_or(scene.light.photons);
 }
 
 fn check_output_dir(output: &Path) -> Result<()> {
@@ -137,17 +462,18 @@ fn check_output_dir(output: &Path) -> Result<()> {
     }
 }
 
-fn progress_bar(tiles: u64, quiet: bool) -> ProgressBar {
+fn progress_bar(what: &str, len: u64, unit: &str, quiet: bool) -> ProgressBar {
     if quiet {
         return ProgressBar::hidden();
     }
-    let bar = ProgressBar::with_draw_target(Some(tiles), ProgressDrawTarget::stderr());
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    let template = format!(
+        "{{spinner}} {what} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{elapsed}} elapsed, eta {{eta}}"
+    );
     bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} rendering [{bar:40}] {pos}/{len} tiles, {elapsed} elapsed, eta {eta}",
-        )
-        .expect("static template")
-        .progress_chars("=> "),
+        ProgressStyle::with_template(&template)
+            .expect("static template")
+            .progress_chars("=> "),
     );
     bar
 }

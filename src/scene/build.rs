@@ -1,9 +1,10 @@
 //! Scene file -> Scene: parse the TOML, check every field, place meshes, build the BVH.
 
 use super::file::{self as f, CameraFile, LightFile, MaterialFile, SceneFile, ShapeFile, Triple};
-use super::{Camera, Light, Material, RenderSettings, Scene, load_obj, placement};
+use super::{Camera, Light, LightSettings, Material, RenderSettings, Scene, load_obj, placement};
 use crate::accel::{Accel, NO_NORMALS, PrimInfo};
 use crate::error::{Error, Result};
+use crate::lightmap::Layout;
 type Checked<T> = std::result::Result<T, String>;
 use crate::geometry::{Cylinder, OrientedBox, Plane, Quad, Shape, Sphere};
 use glam::{Quat, Vec3A};
@@ -186,6 +187,31 @@ impl<'a> Builder<'a> {
             self.warnings
                 .push("the scene has no lights: the image will be black".into());
         }
+        let light = LightSettings {
+            photons: file.lightmap.photons,
+            max_depth: file.lightmap.max_depth,
+        };
+        light.validate()?;
+        let bounds = self
+            .prims
+            .iter()
+            .filter_map(|p| p.0.aabb())
+            .reduce(|a, b| a.union(&b));
+        let diagonal = bounds.map_or(1.0, |b| b.diagonal().length().max(1e-3));
+        let texel_size = match file.lightmap.texel_size {
+            Some(t) => check::positive("lightmap.texel_size", t)?,
+            None => diagonal / 800.0,
+        };
+        let centre = bounds.map_or(Vec3A::ZERO, |b| b.center());
+        let materials = &self.materials;
+        let layout = Layout::build(
+            &mut self.prims,
+            |m| matches!(materials[m as usize], Material::Diffuse { .. }),
+            texel_size,
+            |plane| plane_region(plane, centre, 4.0 * diagonal),
+        );
+        let targets = specular_targets(&self.prims, materials);
+        let hash = scene_hash(&self.prims, materials, &self.lights, &layout);
         Ok(Scene {
             camera,
             settings,
@@ -193,6 +219,10 @@ impl<'a> Builder<'a> {
             lights: self.lights,
             accel: Accel::build(self.prims, self.normals),
             warnings: self.warnings,
+            light,
+            targets,
+            layout,
+            hash,
         })
     }
 
@@ -211,14 +241,7 @@ impl<'a> Builder<'a> {
     }
 
     fn push(&mut self, shape: Shape, material: u32, object: u32) {
-        self.prims.push((
-            shape,
-            PrimInfo {
-                material,
-                object,
-                normals: NO_NORMALS,
-            },
-        ));
+        self.prims.push((shape, PrimInfo::new(material, object)));
     }
 
     fn shape(&mut self, path: &str, object: u32, s: &ShapeFile) -> Checked<()> {
@@ -340,9 +363,8 @@ impl<'a> Builder<'a> {
                     self.prims.push((
                         Shape::Triangle(tri),
                         PrimInfo {
-                            material: m,
-                            object,
                             normals,
+                            ..PrimInfo::new(m, object)
                         },
                     ));
                 }
@@ -470,6 +492,82 @@ fn material(path: &str, m: &MaterialFile) -> Checked<Material> {
             }
         }
     })
+}
+
+/// The square region (side `side`, centred on `centre`'s projection) that stands for an
+/// infinite plane in the lightmap.
+fn plane_region(plane: &Plane, centre: Vec3A, side: f32) -> Quad {
+    let n = plane.normal;
+    let c = centre - (centre - plane.point).dot(n) * n;
+    let (t1, t2) = (
+        crate::sampling::to_frame(n, Vec3A::X),
+        crate::sampling::to_frame(n, Vec3A::Y),
+    );
+    Quad {
+        origin: c - 0.5 * side * (t1 + t2),
+        edge_u: side * t1,
+        edge_v: side * t2,
+    }
+}
+
+/// A bounding sphere for each object with a specular material (exact for spheres).
+fn specular_targets(prims: &[(Shape, PrimInfo)], materials: &[Material]) -> Vec<Sphere> {
+    let mut targets = Vec::new();
+    let mut i = 0;
+    while i < prims.len() {
+        let object = prims[i].1.object;
+        let end = i + prims[i..]
+            .iter()
+            .take_while(|p| p.1.object == object)
+            .count();
+        if materials[prims[i].1.material as usize].is_specular() {
+            let target = match prims[i].0 {
+                Shape::Sphere(s) => Some(s),
+                _ => prims[i..end]
+                    .iter()
+                    .filter_map(|p| p.0.aabb())
+                    .reduce(|a, b| a.union(&b))
+                    .map(|b| Sphere {
+                        center: b.center(),
+                        radius: 0.5 * b.diagonal().length() * (1.0 + 1e-5),
+                    }),
+            };
+            targets.extend(target);
+        }
+        i = end;
+    }
+    targets
+}
+
+/// FNV-1a over the text it is fed.
+struct Fnv(u64);
+
+impl std::fmt::Write for Fnv {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        for b in s.bytes() {
+            self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        Ok(())
+    }
+}
+
+/// Hash of what a lightmap depends on: every primitive, material, light and the layout.
+fn scene_hash(
+    prims: &[(Shape, PrimInfo)],
+    materials: &[Material],
+    lights: &[Light],
+    layout: &Layout,
+) -> u64 {
+    use std::fmt::Write;
+    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    for (shape, info) in prims {
+        let _ = write!(h, "{shape:?}{}", info.material);
+    }
+    let _ = write!(h, "{materials:?}{lights:?}{}", layout.texel_size);
+    for p in &layout.patches {
+        let _ = write!(h, "{:?}", p.mapping);
+    }
+    h.0
 }
 
 #[cfg(test)]

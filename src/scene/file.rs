@@ -40,6 +40,9 @@ pub struct SceneFile {
     /// Render settings (all optional).
     #[serde(default)]
     pub render: RenderFile,
+    /// Light pass and lightmap settings (all optional).
+    #[serde(default)]
+    pub lightmap: LightmapFile,
     /// The camera.
     pub camera: CameraFile,
     /// Named materials, shared by shapes.
@@ -83,6 +86,28 @@ impl Default for RenderFile {
             threshold: 1e-3,
             seed: 0,
             exposure: 0.0,
+        }
+    }
+}
+
+/// `[lightmap]`: the light pass's photon budget and the lightmaps' resolution.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LightmapFile {
+    /// Photons shot by the light pass.
+    pub photons: u64,
+    /// Most specular bounces of a photon.
+    pub max_depth: u32,
+    /// Texel edge length in metres (default: the scene's bounding-box diagonal / 800).
+    pub texel_size: Option<f32>,
+}
+
+impl Default for LightmapFile {
+    fn default() -> Self {
+        LightmapFile {
+            photons: 2_000_000,
+            max_depth: 64,
+            texel_size: None,
         }
     }
 }

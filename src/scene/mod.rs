@@ -14,9 +14,11 @@ pub use camera::Camera;
 pub use light::Light;
 pub use material::Material;
 pub use mesh::{Mesh, load_obj, placement};
-pub use settings::RenderSettings;
+pub use settings::{LightSettings, RenderSettings};
 
 use crate::accel::Accel;
+use crate::geometry::Sphere;
+use crate::lightmap::Layout;
 
 /// Everything a pass needs to know about a scene.
 pub struct Scene {
@@ -32,4 +34,12 @@ pub struct Scene {
     pub accel: Accel,
     /// Notes for the user (e.g. skipped degenerate triangles).
     pub warnings: Vec<String>,
+    /// Light pass settings (the CLI may override them).
+    pub light: LightSettings,
+    /// Bounding spheres of the specular objects: where the light pass aims its photons.
+    pub targets: Vec<Sphere>,
+    /// The patches of every diffuse surface.
+    pub layout: Layout,
+    /// Hash of geometry, materials, lights and lightmap layout: what a lightmap depends on.
+    pub hash: u64,
 }

@@ -71,3 +71,34 @@ impl RenderSettings {
         Ok(())
     }
 }
+
+/// Light pass settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSettings {
+    /// Photons to shoot.
+    pub photons: u64,
+    /// Most specular bounces of a photon.
+    pub max_depth: u32,
+}
+
+/// Largest accepted photon budget.
+pub const MAX_PHOTONS: u64 = 1 << 40;
+
+impl LightSettings {
+    /// Says what is out of range, as `field: expected ...`.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.photons > MAX_PHOTONS {
+            return Err(format!(
+                "lightmap.photons: expected at most {MAX_PHOTONS}, got {}",
+                self.photons
+            ));
+        }
+        if !(1..=MAX_DEPTH).contains(&self.max_depth) {
+            return Err(format!(
+                "lightmap.max_depth: expected 1 to {MAX_DEPTH}, got {}",
+                self.max_depth
+            ));
+        }
+        Ok(())
+    }
+}

@@ -12,7 +12,7 @@ pub fn scene(text: &str) -> Scene {
 
 /// Renders without progress reporting.
 pub fn render(scene: &Scene) -> Image {
-    arvo::eye_pass::render(scene, &|| {})
+    arvo::eye_pass::render(scene, None, &|| {})
 }
 
 /// A fresh empty directory under the system temp dir.

@@ -1,0 +1,528 @@
+//! The light pass: photons leave the lights aimed only at specular objects (cones around their
+//! bounding spheres for point, spot and area lights; discs across the beam for directional
+//! lights), follow mirror and dielectric chains, and deposit their flux into the lightmap when
+//! they first reach a diffuse surface after at least one specular bounce (paths L S+ D).
+//!
+//! Each photon's flux is exact for the directions or area it was drawn from (a one-sample
+//! mixture over overlapping cones or discs), and is carried as integer quanta per channel, so
+//! every loss is booked exactly in the `Ledger` and sums do not depend on thread or batch order.
+
+use crate::accel::SurfaceHit;
+use crate::geometry::{Sphere, offset_origin};
+use crate::lightmap::Lightmap;
+use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
+use crate::sampling::{stream, to_frame};
+use crate::scene::{Light, Material, Scene};
+use glam::Vec3A;
+use obvhs::ray::Ray;
+use rand::{RngExt, rngs::SmallRng};
+use rayon::prelude::*;
+use std::f64::consts::PI;
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+
+/// Photons per batch: the unit of work, of random streams and of shards.
+pub const BATCH: u64 = 1 << 14;
+
+/// Salt that separates the light pass's random streams from the eye pass's.
+const LIGHT_SALT: u64 = 0x6c69_6768_7470_6173;
+
+/// Fixed-point scale: a photon of the reference flux carries 2^30 quanta per channel.
+const QUANTA_PER_REFERENCE: f64 = (1u64 << 30) as f64;
+
+/// Russian roulette starts once a photon keeps less than this fraction of its emitted flux.
+const ROULETTE_BELOW: f64 = 0.1;
+
+/// Which photons to shoot.
+#[derive(Clone, Copy, Debug)]
+pub struct LightPassOptions {
+    /// Photons in the whole run (all shards).
+    pub photons: u64,
+    /// Seed of the photon streams.
+    pub seed: u64,
+    /// This process's shard: (index, count); (0, 1) shoots everything.
+    pub shard: (u64, u64),
+}
+
+/// Where the emitted flux went, in quanta per channel: emitted + roulette_gained equals
+/// deposited + absorbed + escaped + dropped + capped + roulette_lost, exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Ledger {
+    /// Flux leaving the lights toward specular objects.
+    pub emitted: [u128; 3],
+    /// Deposited into lightmap texels.
+    pub deposited: [u128; 3],
+    /// Absorbed by mirrors, glass (Beer–Lambert) and emitter surfaces.
+    pub absorbed: [u128; 3],
+    /// Left the scene, or landed on a plane outside its lightmap region.
+    pub escaped: [u128; 3],
+    /// Reached a diffuse surface without a specular bounce (the eye pass's light).
+    pub dropped: [u128; 3],
+    /// Still travelling at the depth cap.
+    pub capped: [u128; 3],
+    /// Removed by Russian roulette.
+    pub roulette_lost: [u128; 3],
+    /// Added by Russian roulette (the survivors' boost).
+    pub roulette_gained: [u128; 3],
+}
+
+impl Ledger {
+    fn add(mut self, o: Ledger) -> Ledger {
+        for c in 0..3 {
+            self.emitted[c] += o.emitted[c];
+            self.deposited[c] += o.deposited[c];
+            self.absorbed[c] += o.absorbed[c];
+            self.escaped[c] += o.escaped[c];
+            self.dropped[c] += o.dropped[c];
+            self.capped[c] += o.capped[c];
+            self.roulette_lost[c] += o.roulette_lost[c];
+            self.roulette_gained[c] += o.roulette_gained[c];
+        }
+        self
+    }
+
+    /// Books `n` quanta into one of the ledger's columns.
+    fn book(column: &mut [u128; 3], n: [u64; 3]) {
+        for c in 0..3 {
+            column[c] += n[c] as u128;
+        }
+    }
+
+    /// (in, out) totals over all channels: emitted + gained, and everything that left.
+    pub fn totals(&self) -> (u128, u128) {
+        let s = |a: &[u128; 3]| a.iter().sum::<u128>();
+        let outflow = s(&self.deposited)
+            + s(&self.absorbed)
+            + s(&self.escaped)
+            + s(&self.dropped)
+            + s(&self.capped)
+            + s(&self.roulette_lost);
+        (s(&self.emitted) + s(&self.roulette_gained), outflow)
+    }
+}
+
+/// The batches of shard `index` of `count` for a run of `photons` photons.
+pub fn shard_batches(photons: u64, (index, count): (u64, u64)) -> std::ops::Range<u64> {
+    let total = photons.div_ceil(BATCH) as u128;
+    let at = |i: u64| (total * i as u128 / count.max(1) as u128) as u64;
+    at(index)..at(index + 1)
+}
+
+/// Runs the light pass; `batch_done` is called after each batch of `BATCH` photons.
+pub fn run(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    batch_done: &(dyn Fn() + Sync),
+) -> (Lightmap, Ledger) {
+    let emission = Emission::new(scene);
+    let texels = scene.layout.texels();
+    let quanta: Vec<AtomicU64> = (0..texels * 3).map(|_| AtomicU64::new(0)).collect();
+    let counts: Vec<AtomicU32> = (0..texels).map(|_| AtomicU32::new(0)).collect();
+    let batches = shard_batches(opts.photons, opts.shard);
+    let tracer = PhotonTracer {
+        scene,
+        emission: &emission,
+        quanta: &quanta,
+        counts: &counts,
+    };
+    let ledger = batches
+        .clone()
+        .into_par_iter()
+        .map(|b| {
+            let mut rng = stream(opts.seed ^ LIGHT_SALT, b);
+            let mut ledger = Ledger::default();
+            for _ in b * BATCH..((b + 1) * BATCH).min(opts.photons) {
+                tracer.photon(&mut rng, &mut ledger);
+            }
+            batch_done();
+            ledger
+        })
+        .reduce(Ledger::default, Ledger::add);
+    let mut lightmap = Lightmap::new(scene.hash, emission.quantum, texels);
+    lightmap.photons = batches
+        .clone()
+        .map(|b| ((b + 1) * BATCH).min(opts.photons) - b * BATCH)
+        .sum();
+    if !batches.is_empty() {
+        lightmap.batches = vec![(opts.seed, batches.start, batches.end)];
+    }
+    for (t, q) in lightmap.quanta.iter_mut().enumerate() {
+        *q = std::array::from_fn(|c| quanta[3 * t + c].load(Ordering::Relaxed));
+    }
+    for (c, a) in lightmap.counts.iter_mut().zip(&counts) {
+        *c = a.load(Ordering::Relaxed);
+    }
+    (lightmap, ledger)
+}
+
+/// How photons leave the lights: which light, and the flux quantum.
+struct Emission<'a> {
+    lights: &'a [Light],
+    targets: &'a [Sphere],
+    /// Cumulative selection probabilities of the lights.
+    cdf: Vec<f64>,
+    /// Watts per quantum, per channel.
+    quantum: [f64; 3],
+    /// Bounding sphere of the bounded geometry: directional photons start outside it.
+    world: Sphere,
+}
+
+impl<'a> Emission<'a> {
+    fn new(scene: &'a Scene) -> Self {
+        let targets = &scene.targets[..];
+        let reference: Vec<[f64; 3]> = scene
+            .lights
+            .iter()
+            .map(|l| reference_flux(l, targets))
+            .collect();
+        let total: [f64; 3] = std::array::from_fn(|c| reference.iter().map(|r| r[c]).sum());
+        let weight: Vec<f64> = reference
+            .iter()
+            .map(|r| r.iter().cloned().fold(0.0, f64::max))
+            .collect();
+        let sum: f64 = weight.iter().sum();
+        let floor = 1e-3 * sum / weight.len().max(1) as f64;
+        let weight: Vec<f64> = weight
+            .iter()
+            .map(|&w| if w > 0.0 { w.max(floor) } else { 0.0 })
+            .collect();
+        let wsum: f64 = weight.iter().sum();
+        let mut acc = 0.0;
+        let cdf = weight.iter().map(|w| {
+            acc += w / wsum.max(f64::MIN_POSITIVE);
+            acc
+        });
+        let world = match scene.accel.bounds() {
+            Some(b) => Sphere {
+                center: b.center(),
+                radius: 0.5 * b.diagonal().length() + 1.0,
+            },
+            None => Sphere {
+                center: Vec3A::ZERO,
+                radius: 1.0,
+            },
+        };
+        Emission {
+            lights: &scene.lights,
+            targets,
+            cdf: cdf.collect(),
+            quantum: total.map(|t| {
+                if t > 0.0 {
+                    t / QUANTA_PER_REFERENCE
+                } else {
+                    1.0
+                }
+            }),
+            world,
+        }
+    }
+
+    /// A photon: ray and flux in quanta, or None when it carries nothing.
+    fn sample(&self, rng: &mut SmallRng) -> Option<(Ray, [u64; 3])> {
+        if self.targets.is_empty() {
+            return None;
+        }
+        let u: f64 = rng.random();
+        let l = self
+            .cdf
+            .iter()
+            .position(|&c| u < c)
+            .unwrap_or(self.cdf.len().saturating_sub(1));
+        let prob = self.cdf[l] - if l == 0 { 0.0 } else { self.cdf[l - 1] };
+        if prob <= 0.0 {
+            return None;
+        }
+        let (ray, flux) = self.sample_light(&self.lights[l], rng)?;
+        let quanta: [u64; 3] =
+            std::array::from_fn(|c| (flux[c] / prob / self.quantum[c]).round().min(1e18) as u64);
+        (quanta != [0; 3]).then_some((ray, quanta))
+    }
+
+    /// Origin, direction and flux estimate (W per channel) of one photon from `light`.
+    fn sample_light(&self, light: &Light, rng: &mut SmallRng) -> Option<(Ray, [f64; 3])> {
+        let scale = |v: Vec3A, k: f64| [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k];
+        match *light {
+            Light::Point {
+                position,
+                intensity,
+            } => {
+                let (dir, k) = sample_cones(position, self.targets, rng)?;
+                Some((
+                    Ray::new(position, dir, 0.0, f32::INFINITY),
+                    scale(intensity, k),
+                ))
+            }
+            Light::Spot {
+                position,
+                axis,
+                intensity,
+                cutoff,
+                beam,
+            } => {
+                let (dir, k) = sample_cones(position, self.targets, rng)?;
+                let f = Light::spot_falloff(axis, cutoff, beam, dir) as f64;
+                (f > 0.0).then(|| {
+                    (
+                        Ray::new(position, dir, 0.0, f32::INFINITY),
+                        scale(intensity, k * f),
+                    )
+                })
+            }
+            Light::Directional {
+                direction,
+                irradiance,
+            } => {
+                let (x, k) = sample_discs(direction, self.targets, rng)?;
+                let back = (x - self.world.center).dot(direction) + self.world.radius;
+                Some((
+                    Ray::new(x - direction * back.max(0.0), direction, 0.0, f32::INFINITY),
+                    scale(irradiance, k),
+                ))
+            }
+            Light::Sphere { sphere, radiance } => {
+                let n = uniform_sphere(rng);
+                let y = sphere.center + n * sphere.radius;
+                let (dir, k) = sample_cones(y, self.targets, rng)?;
+                let cos = n.dot(dir) as f64;
+                let area = 4.0 * PI * (sphere.radius as f64).powi(2);
+                (cos > 0.0).then(|| {
+                    (
+                        Ray::new(offset_origin(y, n), dir, 0.0, f32::INFINITY),
+                        scale(radiance, k * cos * area),
+                    )
+                })
+            }
+            Light::Quad { quad, radiance } => {
+                let y = quad.origin
+                    + quad.edge_u * rng.random::<f32>()
+                    + quad.edge_v * rng.random::<f32>();
+                let n = quad.normal();
+                let (dir, k) = sample_cones(y, self.targets, rng)?;
+                let cos = n.dot(dir) as f64;
+                (cos > 0.0).then(|| {
+                    (
+                        Ray::new(offset_origin(y, n), dir, 0.0, f32::INFINITY),
+                        scale(radiance, k * cos * quad.area() as f64),
+                    )
+                })
+            }
+        }
+    }
+}
+
+/// Solid angle (sr) and `1 - cos` of the half-angle of the cone from `x` around `s`
+/// (the whole sphere of directions when `x` is inside it).
+#[inline]
+fn cone(x: Vec3A, s: &Sphere) -> (Vec3A, f64) {
+    let v = s.center - x;
+    let d2 = v.length_squared() as f64;
+    let r2 = (s.radius as f64).powi(2);
+    if d2 <= r2 {
+        return (Vec3A::Z, 2.0);
+    }
+    let sin2 = r2 / d2;
+    let one_minus_cos = sin2 / (1.0 + (1.0 - sin2).sqrt());
+    (v / d2.sqrt() as f32, one_minus_cos)
+}
+
+/// A direction from `x` uniform in the union of the cones toward `targets`, with its weight
+/// 1 / pdf (total solid angle over the number of cones that contain it). None if there is none.
+fn sample_cones(x: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
+    let total: f64 = targets.iter().map(|t| cone(x, t).1).sum();
+    if total <= 0.0 {
+        return None;
+    }
+    let mut pick = rng.random::<f64>() * total;
+    let (axis, omc) = targets.iter().map(|t| cone(x, t)).find(|c| {
+        pick -= c.1;
+        pick < 0.0
+    })?;
+    let one_minus_cos = rng.random::<f64>() * omc;
+    let cos = 1.0 - one_minus_cos;
+    let sin = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt();
+    let phi = 2.0 * PI * rng.random::<f64>();
+    let dir = to_frame(
+        axis,
+        Vec3A::new(
+            (sin * phi.cos()) as f32,
+            (sin * phi.sin()) as f32,
+            cos as f32,
+        ),
+    )
+    .normalize();
+    let m = targets
+        .iter()
+        .filter(|t| {
+            let (a, omc) = cone(x, t);
+            1.0 - a.dot(dir) as f64 <= omc * (1.0 + 1e-6) + 1e-12
+        })
+        .count()
+        .max(1);
+    Some((dir, 2.0 * PI * total / m as f64))
+}
+
+/// A point uniform in the union of the discs across a beam along `d` that cover `targets`,
+/// with its weight 1 / pdf (total area over the number of discs that contain it).
+fn sample_discs(d: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
+    let total: f64 = targets.iter().map(|t| (t.radius as f64).powi(2)).sum();
+    let mut pick = rng.random::<f64>() * total;
+    let t = targets.iter().find(|t| {
+        pick -= (t.radius as f64).powi(2);
+        pick < 0.0
+    })?;
+    let r = t.radius * rng.random::<f32>().sqrt();
+    let phi = std::f32::consts::TAU * rng.random::<f32>();
+    let x = t.center + to_frame(d, Vec3A::new(r * phi.cos(), r * phi.sin(), 0.0));
+    let m = targets
+        .iter()
+        .filter(|s| {
+            let v = x - s.center;
+            (v - v.dot(d) * d).length() <= s.radius * (1.0 + 1e-6)
+        })
+        .count()
+        .max(1);
+    Some((x, PI * total / m as f64))
+}
+
+fn uniform_sphere(rng: &mut SmallRng) -> Vec3A {
+    let z = 1.0 - 2.0 * rng.random::<f32>();
+    let s = (1.0 - z * z).max(0.0).sqrt();
+    let phi = std::f32::consts::TAU * rng.random::<f32>();
+    Vec3A::new(s * phi.cos(), s * phi.sin(), z)
+}
+
+/// A scale for the flux a light sends toward the targets (exact for point and directional
+/// lights, a rough bound for the others); it sets the quantum and the light selection.
+fn reference_flux(light: &Light, targets: &[Sphere]) -> [f64; 3] {
+    let cones = |x: Vec3A| 2.0 * PI * targets.iter().map(|t| cone(x, t).1).sum::<f64>();
+    let (v, k) = match *light {
+        Light::Point {
+            position,
+            intensity,
+        }
+        | Light::Spot {
+            position,
+            intensity,
+            ..
+        } => (intensity, cones(position)),
+        Light::Directional { irradiance, .. } => (
+            irradiance,
+            PI * targets
+                .iter()
+                .map(|t| (t.radius as f64).powi(2))
+                .sum::<f64>(),
+        ),
+        Light::Sphere { sphere, radiance } => (
+            radiance,
+            0.5 * 4.0 * PI * (sphere.radius as f64).powi(2) * cones(sphere.center),
+        ),
+        Light::Quad { quad, radiance } => (
+            radiance,
+            0.5 * quad.area() as f64 * cones(quad.origin + 0.5 * (quad.edge_u + quad.edge_v)),
+        ),
+    };
+    [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k]
+}
+
+/// Traces photons and books where their flux goes.
+struct PhotonTracer<'a> {
+    scene: &'a Scene,
+    emission: &'a Emission<'a>,
+    quanta: &'a [AtomicU64],
+    counts: &'a [AtomicU32],
+}
+
+/// `n` scaled by per-channel factors, rounded to quanta.
+#[inline]
+fn scaled(n: [u64; 3], f: Vec3A) -> [u64; 3] {
+    let f = f.to_array();
+    std::array::from_fn(|c| (n[c] as f64 * f[c].clamp(0.0, 1.0) as f64).round() as u64)
+}
+
+impl PhotonTracer<'_> {
+    fn photon(&self, rng: &mut SmallRng, ledger: &mut Ledger) {
+        let Some((mut ray, mut n)) = self.emission.sample(rng) else {
+            return;
+        };
+        Ledger::book(&mut ledger.emitted, n);
+        let emitted_max = *n.iter().max().unwrap_or(&0) as f64;
+        let scene = self.scene;
+        for bounce in 0..scene.light.max_depth {
+            let Some(hit) = scene.accel.intersect(&ray) else {
+                return Ledger::book(&mut ledger.escaped, n);
+            };
+            let sh = scene.accel.surface(&ray, &hit);
+            let d = ray.direction;
+            let front = d.dot(sh.ng) < 0.0;
+            let (ng, ns) = if front {
+                (sh.ng, sh.ns)
+            } else {
+                (-sh.ng, -sh.ns)
+            };
+            let dir = match scene.materials[sh.info.material as usize] {
+                Material::Emitter { .. } => return Ledger::book(&mut ledger.absorbed, n),
+                Material::Diffuse { .. } if bounce == 0 => {
+                    return Ledger::book(&mut ledger.dropped, n);
+                }
+                Material::Diffuse { .. } => return self.deposit(&sh, n, ledger),
+                Material::Mirror { reflectance } => {
+                    let kept = scaled(n, reflectance);
+                    Ledger::book(
+                        &mut ledger.absorbed,
+                        std::array::from_fn(|c| n[c] - kept[c]),
+                    );
+                    n = kept;
+                    reflect(d, ns)
+                }
+                Material::Dielectric { ior, absorption } => {
+                    if !front {
+                        let kept = scaled(n, beer_lambert(absorption, hit.t));
+                        Ledger::book(
+                            &mut ledger.absorbed,
+                            std::array::from_fn(|c| n[c] - kept[c]),
+                        );
+                        n = kept;
+                    }
+                    let eta = if front { ior } else { 1.0 / ior };
+                    let f = fresnel_dielectric((-d.dot(ns)).max(0.0), eta);
+                    match refract(d, ns, eta).filter(|t| t.dot(ng) < 0.0) {
+                        Some(t) if rng.random::<f32>() >= f => t,
+                        _ => reflect(d, ns),
+                    }
+                }
+            };
+            let side = if dir.dot(ng) > 0.0 { ng } else { -ng };
+            ray = Ray::new(offset_origin(sh.p, side), dir, 0.0, f32::INFINITY);
+            let now = *n.iter().max().unwrap_or(&0) as f64;
+            if now == 0.0 {
+                return;
+            }
+            if now < ROULETTE_BELOW * emitted_max {
+                let p = now / (ROULETTE_BELOW * emitted_max);
+                if rng.random::<f64>() >= p {
+                    return Ledger::book(&mut ledger.roulette_lost, n);
+                }
+                let boosted: [u64; 3] = std::array::from_fn(|c| (n[c] as f64 / p).round() as u64);
+                Ledger::book(
+                    &mut ledger.roulette_gained,
+                    std::array::from_fn(|c| boosted[c] - n[c]),
+                );
+                n = boosted;
+            }
+        }
+        Ledger::book(&mut ledger.capped, n);
+    }
+
+    fn deposit(&self, sh: &SurfaceHit, n: [u64; 3], ledger: &mut Ledger) {
+        let layout = &self.scene.layout;
+        let shape = self.scene.accel.shape(sh.slot);
+        let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.p) else {
+            return Ledger::book(&mut ledger.escaped, n);
+        };
+        let t = layout.texel(patch, sh.info.local, u, v);
+        for (sum, q) in self.quanta[3 * t..3 * t + 3].iter().zip(n) {
+            sum.fetch_add(q, Ordering::Relaxed);
+        }
+        self.counts[t].fetch_add(1, Ordering::Relaxed);
+        Ledger::book(&mut ledger.deposited, n);
+    }
+}

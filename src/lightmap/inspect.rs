@@ -1,0 +1,248 @@
+//! What `arvo inspect` shows of a stored lightmap: a summary row per patch, and false-colour
+//! PNGs (one per patch and an atlas with a colour scale).
+
+use super::Lightmap;
+use super::store::StoredPatch;
+use crate::error::{Error, Result};
+use serde::Serialize;
+use std::path::Path;
+
+/// Bytes a texel takes in memory: quanta (3 x u64), count (u32), area (f32), irradiance (3 x f32).
+pub const TEXEL_BYTES: usize = 3 * 8 + 4 + 4 + 3 * 4;
+
+/// One patch's numbers.
+#[derive(Clone, Debug, Serialize)]
+pub struct PatchSummary {
+    /// Patch index.
+    pub patch: usize,
+    /// The surface it covers.
+    pub surface: String,
+    /// Its mapping.
+    pub mapping: String,
+    /// Texel image width.
+    pub width: usize,
+    /// Texel image height.
+    pub height: usize,
+    /// Photons deposited in it.
+    pub photons: u64,
+    /// Total flux (W per channel).
+    pub flux: [f64; 3],
+    /// Largest irradiance of any texel and channel (W/m^2).
+    pub peak_irradiance: f32,
+    /// Estimated relative noise of its irradiance: the flux-weighted mean of 1/sqrt(count)
+    /// over lit texels (photons carry near-equal flux), or null when nothing landed.
+    pub relative_noise: Option<f64>,
+    /// Memory of its texels (bytes).
+    pub bytes: usize,
+}
+
+/// A summary row per patch.
+pub fn summarize(lightmap: &Lightmap, patches: &[StoredPatch]) -> Vec<PatchSummary> {
+    let n = lightmap.photons.max(1) as f64;
+    patches
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let range = p.meta.first..p.meta.first + p.irradiance.len();
+            let quanta = &lightmap.quanta[range.clone()];
+            let counts = &lightmap.counts[range];
+            let flux: [f64; 3] = std::array::from_fn(|c| {
+                quanta.iter().map(|q| q[c] as f64).sum::<f64>() * lightmap.quantum[c] / n
+            });
+            let weight = |q: &[u64; 3]| q.iter().map(|&v| v as f64).sum::<f64>();
+            let (mut wsum, mut noise) = (0.0, 0.0);
+            for (q, &c) in quanta.iter().zip(counts) {
+                if c > 0 {
+                    wsum += weight(q);
+                    noise += weight(q) / (c as f64).sqrt();
+                }
+            }
+            PatchSummary {
+                patch: i,
+                surface: p.meta.surface.clone(),
+                mapping: p.meta.mapping.clone(),
+                width: p.meta.width,
+                height: p.meta.height,
+                photons: counts.iter().map(|&c| c as u64).sum(),
+                flux,
+                peak_irradiance: p
+                    .irradiance
+                    .iter()
+                    .map(|e| e.max_element())
+                    .fold(0.0, f32::max),
+                relative_noise: (wsum > 0.0).then(|| noise / wsum),
+                bytes: p.irradiance.len() * TEXEL_BYTES,
+            }
+        })
+        .collect()
+}
+
+/// Viridis, sampled at five stops.
+const STOPS: [[f32; 3]; 5] = [
+    [68.0, 1.0, 84.0],
+    [59.0, 82.0, 139.0],
+    [33.0, 145.0, 140.0],
+    [94.0, 201.0, 98.0],
+    [253.0, 231.0, 37.0],
+];
+
+/// Decades of irradiance below the peak that the false colours span.
+pub const DECADES: f32 = 3.0;
+
+/// The false colour of irradiance `e` on a log scale ending at `peak`; black for nothing.
+pub fn false_colour(e: f32, peak: f32) -> [u8; 3] {
+    if !(e > 0.0 && peak > 0.0) {
+        return [0, 0, 0];
+    }
+    let t = (((e / peak).log10() + DECADES) / DECADES).clamp(0.0, 1.0);
+    colour_at(t)
+}
+
+fn colour_at(t: f32) -> [u8; 3] {
+    let x = t * (STOPS.len() - 1) as f32;
+    let i = (x as usize).min(STOPS.len() - 2);
+    let f = x - i as f32;
+    std::array::from_fn(|c| (STOPS[i][c] * (1.0 - f) + STOPS[i + 1][c] * f).round() as u8)
+}
+
+/// Writes `patch_NNNNN.png` per patch and `atlas.png` into `dir`, on one colour scale.
+pub fn write_pngs(dir: &Path, patches: &[StoredPatch]) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let peak = patches
+        .iter()
+        .flat_map(|p| p.irradiance.iter().map(|e| e.max_element()))
+        .fold(0.0, f32::max);
+    let tiles: Vec<image::RgbImage> = patches.iter().map(|p| patch_image(p, peak)).collect();
+    for (i, tile) in tiles.iter().enumerate() {
+        save(tile, &dir.join(format!("patch_{i:05}.png")))?;
+    }
+    save(&atlas(&tiles, peak), &dir.join("atlas.png"))
+}
+
+fn save(img: &image::RgbImage, path: &Path) -> Result<()> {
+    crate::image_io::write_atomically(path, |tmp| {
+        img.save_with_format(tmp, image::ImageFormat::Png)
+            .map_err(|e| Error::Encode {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })
+    })
+}
+
+/// A patch's false-colour image (the largest irradiance channel), at most 1024 texels a side
+/// (larger patches are subsampled).
+fn patch_image(p: &StoredPatch, peak: f32) -> image::RgbImage {
+    let (pw, ph) = (p.meta.width, p.meta.height);
+    let step = pw.max(ph).div_ceil(1024).max(1);
+    let (w, h) = (pw.div_ceil(step), ph.div_ceil(step));
+    image::RgbImage::from_fn(w as u32, h as u32, |x, y| {
+        let e = p.irradiance[(y as usize * step) * pw + x as usize * step].max_element();
+        image::Rgb(false_colour(e, peak))
+    })
+}
+
+/// All tiles (each at most 256 px a side) packed in rows, above a colour bar labelled with
+/// its range in W/m^2.
+fn atlas(tiles: &[image::RgbImage], peak: f32) -> image::RgbImage {
+    const WIDTH: u32 = 1024;
+    const GAP: u32 = 4;
+    let fit = |t: &image::RgbImage| {
+        let s = (t.width().max(t.height()) as f32 / 256.0).max(1.0);
+        (
+            (t.width() as f32 / s).ceil() as u32,
+            (t.height() as f32 / s).ceil() as u32,
+        )
+    };
+    let mut places = Vec::new();
+    let (mut x, mut y, mut row) = (GAP, GAP, 0);
+    for t in tiles {
+        let (w, h) = fit(t);
+        if x + w + GAP > WIDTH {
+            (x, y, row) = (GAP, y + row + GAP, 0);
+        }
+        places.push((x, y, w, h));
+        x += w + GAP;
+        row = row.max(h);
+    }
+    let bar_top = y + row + 3 * GAP;
+    let mut img = image::RgbImage::from_pixel(WIDTH, bar_top + 40, image::Rgb([24, 24, 24]));
+    for (t, &(x0, y0, w, h)) in tiles.iter().zip(&places) {
+        for j in 0..h {
+            for i in 0..w {
+                let px = t.get_pixel(
+                    (i * t.width() / w).min(t.width() - 1),
+                    (j * t.height() / h).min(t.height() - 1),
+                );
+                img.put_pixel(x0 + i, y0 + j, *px);
+            }
+        }
+    }
+    for i in 0..WIDTH - 2 * GAP {
+        let c = image::Rgb(colour_at(i as f32 / (WIDTH - 2 * GAP - 1) as f32));
+        for j in 0..12 {
+            img.put_pixel(GAP + i, bar_top + j, c);
+        }
+    }
+    let low = format!("{:.2e}", peak * 10f32.powf(-DECADES));
+    let high = format!("{peak:.2e} W/m2");
+    draw_text(&mut img, GAP, bar_top + 18, &low);
+    draw_text(
+        &mut img,
+        WIDTH - GAP - text_width(&high),
+        bar_top + 18,
+        &high,
+    );
+    img
+}
+
+/// 3x5 glyphs for the characters the colour bar's labels use (rows top-down, 3 bits each).
+fn glyph(c: char) -> [u8; 5] {
+    match c {
+        '0' => [7, 5, 5, 5, 7],
+        '1' => [2, 6, 2, 2, 7],
+        '2' => [7, 1, 7, 4, 7],
+        '3' => [7, 1, 7, 1, 7],
+        '4' => [5, 5, 7, 1, 1],
+        '5' => [7, 4, 7, 1, 7],
+        '6' => [7, 4, 7, 5, 7],
+        '7' => [7, 1, 1, 1, 1],
+        '8' => [7, 5, 7, 5, 7],
+        '9' => [7, 5, 7, 1, 7],
+        '.' => [0, 0, 0, 0, 2],
+        '-' => [0, 0, 7, 0, 0],
+        '+' => [0, 2, 7, 2, 0],
+        'e' => [0, 7, 7, 4, 7],
+        'W' => [5, 5, 5, 7, 5],
+        '/' => [1, 1, 2, 4, 4],
+        'm' => [0, 0, 7, 7, 5],
+        _ => [0; 5],
+    }
+}
+
+const SCALE: u32 = 3;
+
+fn text_width(s: &str) -> u32 {
+    s.chars().count() as u32 * 4 * SCALE
+}
+
+fn draw_text(img: &mut image::RgbImage, x: u32, y: u32, s: &str) {
+    for (k, c) in s.chars().enumerate() {
+        for (row, bits) in glyph(c).iter().enumerate() {
+            for col in 0..3 {
+                if bits >> (2 - col) & 1 == 1 {
+                    for dy in 0..SCALE {
+                        for dx in 0..SCALE {
+                            let (px, py) = (
+                                x + (k as u32 * 4 + col) * SCALE + dx,
+                                y + row as u32 * SCALE + dy,
+                            );
+                            if px < img.width() && py < img.height() {
+                                img.put_pixel(px, py, image::Rgb([230, 230, 230]));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

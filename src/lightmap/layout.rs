@@ -1,0 +1,420 @@
+//! Patches: the 2D parameterisation of every diffuse surface into texels of known world-space
+//! area. Quads, box faces, cylinders and plane regions are uniform (u, v) grids; spheres are
+//! cube maps (no degenerate texels at the poles); meshes split each triangle into n^2 equal
+//! sub-triangles.
+
+use crate::accel::PrimInfo;
+use crate::geometry::{Quad, Shape};
+use crate::sampling::to_frame;
+use glam::Vec3A;
+
+/// `PrimInfo::patch` of a primitive that receives no lightmap (specular, emitter).
+pub const NO_PATCH: u32 = u32::MAX;
+
+/// Largest number of texels along one side of a grid patch.
+pub const MAX_GRID_SIDE: u32 = 2048;
+/// Largest subdivision of one mesh triangle (n: n^2 sub-triangles).
+pub const MAX_TRIANGLE_SPLIT: u32 = 16;
+
+/// How a patch's texels cover its surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mapping {
+    /// A `w` x `h` grid over (u, v) in [0, 1]^2, all texels of equal area.
+    Grid {
+        /// Texels along u.
+        w: u32,
+        /// Texels along v.
+        h: u32,
+    },
+    /// One face of a sphere's cube map: `n` x `n` texels over the face's (s, t) in [-1, 1]^2.
+    CubeFace {
+        /// Texels per side.
+        n: u32,
+    },
+    /// `count` triangles of a mesh, each split into `n` x `n` equal sub-triangles.
+    Triangles {
+        /// Subdivision per triangle edge.
+        n: u32,
+        /// Number of triangles.
+        count: u32,
+    },
+}
+
+impl Mapping {
+    /// Texels in the patch.
+    pub fn texels(&self) -> usize {
+        match *self {
+            Mapping::Grid { w, h } => w as usize * h as usize,
+            Mapping::CubeFace { n } => n as usize * n as usize,
+            Mapping::Triangles { n, count } => (n * n) as usize * count as usize,
+        }
+    }
+
+    /// (width, height) of the patch's texel image: grids as they are, meshes one row per triangle.
+    pub fn image_size(&self) -> (u32, u32) {
+        match *self {
+            Mapping::Grid { w, h } => (w, h),
+            Mapping::CubeFace { n } => (n, n),
+            Mapping::Triangles { n, count } => (n * n, count),
+        }
+    }
+
+    /// A short name of the mapping, for headers and tables.
+    pub fn describe(&self) -> String {
+        match *self {
+            Mapping::Grid { w, h } => format!("grid {w}x{h}"),
+            Mapping::CubeFace { n } => format!("cube face {n}x{n}"),
+            Mapping::Triangles { n, count } => format!("{count} triangles x {}", n * n),
+        }
+    }
+}
+
+/// One patch: a surface (or one face of it) and its texels.
+#[derive(Clone, Debug)]
+pub struct Patch {
+    /// What it covers, e.g. `shapes[2] sphere, +x face`.
+    pub surface: String,
+    /// Texel arrangement.
+    pub mapping: Mapping,
+    /// Index of its first texel in the lightmap's texel arrays.
+    pub first: usize,
+    /// The bounded region of an infinite plane (planes only).
+    pub region: Option<Quad>,
+}
+
+/// Every patch of a scene and the area of every texel.
+#[derive(Clone, Debug, Default)]
+pub struct Layout {
+    /// Patches in order; a primitive's `PrimInfo::patch` is its first patch.
+    pub patches: Vec<Patch>,
+    /// World-space area of each texel (m^2).
+    pub areas: Vec<f32>,
+    /// Target texel edge length (m).
+    pub texel_size: f32,
+}
+
+const CUBE_FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
+
+impl Layout {
+    /// Patches for the diffuse primitives of `prims` (grouped by object, in order), with
+    /// texels about `texel_size` on a side; sets each primitive's `patch` and `local`.
+    /// `is_diffuse` tells which materials receive lightmaps; `plane_region` bounds planes.
+    pub fn build(
+        prims: &mut [(Shape, PrimInfo)],
+        is_diffuse: impl Fn(u32) -> bool,
+        texel_size: f32,
+        plane_region: impl Fn(&crate::geometry::Plane) -> Quad,
+    ) -> Layout {
+        let mut layout = Layout {
+            texel_size,
+            ..Layout::default()
+        };
+        let side = |len: f32| ((len / texel_size).ceil() as u32).clamp(1, MAX_GRID_SIDE);
+        let mut i = 0;
+        while i < prims.len() {
+            let object = prims[i].1.object;
+            let end = i + prims[i..]
+                .iter()
+                .take_while(|p| p.1.object == object)
+                .count();
+            if !is_diffuse(prims[i].1.material) {
+                i = end;
+                continue;
+            }
+            let base = layout.patches.len() as u32;
+            let name = format!("shapes[{object}]");
+            match prims[i].0 {
+                Shape::Sphere(s) => {
+                    let n = side(std::f32::consts::FRAC_PI_2 * s.radius);
+                    for face in CUBE_FACES {
+                        let first = layout.areas.len();
+                        for t in 0..n {
+                            for u in 0..n {
+                                layout
+                                    .areas
+                                    .push(cube_texel_solid_angle(n, u, t) * s.radius * s.radius);
+                            }
+                        }
+                        layout.patches.push(Patch {
+                            surface: format!("{name} sphere, {face} face"),
+                            mapping: Mapping::CubeFace { n },
+                            first,
+                            region: None,
+                        });
+                    }
+                }
+                Shape::Quad(q) => layout.push_grid(
+                    format!("{name} quad"),
+                    side(q.edge_u.length()),
+                    side(q.edge_v.length()),
+                    q.area(),
+                    None,
+                ),
+                Shape::Plane(p) => {
+                    let q = plane_region(&p);
+                    layout.push_grid(
+                        format!("{name} plane region"),
+                        side(q.edge_u.length()),
+                        side(q.edge_v.length()),
+                        q.area(),
+                        Some(q),
+                    );
+                }
+                Shape::Box(b) => {
+                    for (f, face) in CUBE_FACES.iter().enumerate() {
+                        let (a1, a2) = face_axes(f / 2);
+                        let (l1, l2) = (2.0 * b.half[a1], 2.0 * b.half[a2]);
+                        layout.push_grid(
+                            format!("{name} box, {face} face"),
+                            side(l1),
+                            side(l2),
+                            l1 * l2,
+                            None,
+                        );
+                    }
+                }
+                Shape::Cylinder(c) => layout.push_grid(
+                    format!("{name} cylinder"),
+                    side(c.radius * std::f32::consts::TAU),
+                    side(c.height),
+                    c.area(),
+                    None,
+                ),
+                Shape::Triangle(_) => {
+                    let count = (end - i) as u32;
+                    let mean_area =
+                        prims[i..end].iter().map(|p| p.0.area() as f64).sum::<f64>() / count as f64;
+                    let n = ((mean_area.sqrt() as f32 / texel_size).ceil() as u32)
+                        .clamp(1, MAX_TRIANGLE_SPLIT);
+                    let first = layout.areas.len();
+                    for (k, p) in prims[i..end].iter_mut().enumerate() {
+                        let a = p.0.area() / (n * n) as f32;
+                        layout
+                            .areas
+                            .extend(std::iter::repeat_n(a, (n * n) as usize));
+                        p.1.local = k as u32;
+                    }
+                    layout.patches.push(Patch {
+                        surface: format!("{name} mesh"),
+                        mapping: Mapping::Triangles { n, count },
+                        first,
+                        region: None,
+                    });
+                }
+            }
+            for p in &mut prims[i..end] {
+                p.1.patch = base;
+            }
+            i = end;
+        }
+        layout
+    }
+
+    fn push_grid(&mut self, surface: String, w: u32, h: u32, area: f32, region: Option<Quad>) {
+        let first = self.areas.len();
+        let a = area / (w * h) as f32;
+        self.areas.extend(std::iter::repeat_n(a, (w * h) as usize));
+        self.patches.push(Patch {
+            surface,
+            mapping: Mapping::Grid { w, h },
+            first,
+            region,
+        });
+    }
+
+    /// Total texels.
+    pub fn texels(&self) -> usize {
+        self.areas.len()
+    }
+
+    /// The patch and (u, v) coordinates of point `p` on `shape` (barycentrics (b1, b2) for mesh
+    /// triangles), or None if it has no patch there.
+    #[inline]
+    pub fn coords(&self, shape: &Shape, info: &PrimInfo, p: Vec3A) -> Option<(usize, f32, f32)> {
+        if info.patch == NO_PATCH {
+            return None;
+        }
+        let base = info.patch as usize;
+        let (offset, u, v) = match shape {
+            Shape::Quad(q) => {
+                let (a, b) = quad_coords(q, p);
+                (0, a, b)
+            }
+            Shape::Plane(_) => {
+                let q = self.patches[base].region?;
+                let (a, b) = quad_coords(&q, p);
+                if !((0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b)) {
+                    return None;
+                }
+                (0, a, b)
+            }
+            Shape::Sphere(s) => {
+                let (face, s_, t) = cube_coords(p - s.center);
+                (face, 0.5 * (s_ + 1.0), 0.5 * (t + 1.0))
+            }
+            Shape::Box(b) => {
+                let local =
+                    Vec3A::from(b.rotation.inverse() * glam::Vec3::from(p - b.center)) / b.half;
+                let (face, _, _) = cube_coords(local);
+                let (a1, a2) = face_axes(face / 2);
+                (face, 0.5 * (local[a1] + 1.0), 0.5 * (local[a2] + 1.0))
+            }
+            Shape::Cylinder(c) => {
+                let q = p - c.base;
+                let (t1, t2) = (to_frame(c.axis, Vec3A::X), to_frame(c.axis, Vec3A::Y));
+                let phi = q.dot(t2).atan2(q.dot(t1));
+                (
+                    0,
+                    (phi / std::f32::consts::TAU + 0.5),
+                    q.dot(c.axis) / c.height,
+                )
+            }
+            Shape::Triangle(t) => {
+                let (b1, b2) = barycentrics(t, p);
+                (0, b1, b2)
+            }
+        };
+        Some((base + offset, u, v))
+    }
+
+    /// The texel holding (u, v) of patch `patch` (`local`: the triangle within a mesh patch).
+    #[inline]
+    pub fn texel(&self, patch: usize, local: u32, u: f32, v: f32) -> usize {
+        let p = &self.patches[patch];
+        let cell = |x: f32, n: u32| ((x * n as f32) as i64).clamp(0, n as i64 - 1) as usize;
+        p.first
+            + match p.mapping {
+                Mapping::Grid { w, h } => cell(v, h) * w as usize + cell(u, w),
+                Mapping::CubeFace { n } => cell(v, n) * n as usize + cell(u, n),
+                Mapping::Triangles { n, .. } => (local * n * n) as usize + sub_triangle(n, u, v),
+            }
+    }
+
+    /// Value of a per-texel field at (u, v) of `patch`: bilinear between texel centres on grids
+    /// and cube faces (clamped at the patch edges), the texel's own value on mesh triangles.
+    #[inline]
+    pub fn filtered(&self, field: &[Vec3A], patch: usize, local: u32, u: f32, v: f32) -> Vec3A {
+        let p = &self.patches[patch];
+        let (w, h) = match p.mapping {
+            Mapping::Grid { w, h } => (w, h),
+            Mapping::CubeFace { n } => (n, n),
+            Mapping::Triangles { .. } => return field[self.texel(patch, local, u, v)],
+        };
+        let fx = (u * w as f32 - 0.5).clamp(0.0, (w - 1) as f32);
+        let fy = (v * h as f32 - 0.5).clamp(0.0, (h - 1) as f32);
+        let (x0, y0) = (fx as usize, fy as usize);
+        let (x1, y1) = ((x0 + 1).min(w as usize - 1), (y0 + 1).min(h as usize - 1));
+        let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
+        let at = |x: usize, y: usize| field[p.first + y * w as usize + x];
+        let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;
+        let bottom = at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx;
+        top * (1.0 - ty) + bottom * ty
+    }
+}
+
+/// The two in-face axes of the box / cube faces perpendicular to `axis`.
+fn face_axes(axis: usize) -> (usize, usize) {
+    ((axis + 1) % 3, (axis + 2) % 3)
+}
+
+/// Cube-map face (0..6 as `CUBE_FACES`) and in-face coordinates in [-1, 1] of direction `d`.
+#[inline]
+fn cube_coords(d: Vec3A) -> (usize, f32, f32) {
+    let a = d.abs();
+    let axis = if a.x >= a.y && a.x >= a.z {
+        0
+    } else if a.y >= a.z {
+        1
+    } else {
+        2
+    };
+    let face = 2 * axis + (d[axis] < 0.0) as usize;
+    let (a1, a2) = face_axes(axis);
+    let m = a[axis].max(f32::MIN_POSITIVE);
+    (
+        face,
+        (d[a1] / m).clamp(-1.0, 1.0),
+        (d[a2] / m).clamp(-1.0, 1.0),
+    )
+}
+
+/// Solid angle of texel (i, j) of an n x n cube-map face (exact).
+fn cube_texel_solid_angle(n: u32, i: u32, j: u32) -> f32 {
+    let corner = |x: f64, y: f64| (x * y).atan2((x * x + y * y + 1.0).sqrt());
+    let at = |k: u32| -1.0 + 2.0 * k as f64 / n as f64;
+    let (x0, x1, y0, y1) = (at(i), at(i + 1), at(j), at(j + 1));
+    (corner(x1, y1) - corner(x0, y1) - corner(x1, y0) + corner(x0, y0)) as f32
+}
+
+/// (a, b) of `p` along the quad's edges.
+#[inline]
+fn quad_coords(q: &Quad, p: Vec3A) -> (f32, f32) {
+    let n = q.edge_u.cross(q.edge_v);
+    let d = p - q.origin;
+    let inv = 1.0 / n.length_squared();
+    (
+        d.cross(q.edge_v).dot(n) * inv,
+        q.edge_u.cross(d).dot(n) * inv,
+    )
+}
+
+/// Barycentrics (b1, b2) of `p` in the triangle's plane.
+#[inline]
+fn barycentrics(t: &crate::geometry::Triangle, p: Vec3A) -> (f32, f32) {
+    let (e1, e2, d) = (t.v1 - t.v0, t.v2 - t.v0, p - t.v0);
+    let (d00, d01, d11) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+    let (d20, d21) = (d.dot(e1), d.dot(e2));
+    let inv = 1.0 / (d00 * d11 - d01 * d01);
+    ((d11 * d20 - d01 * d21) * inv, (d00 * d21 - d01 * d20) * inv)
+}
+
+/// Index of the sub-triangle holding barycentrics (b1, b2) in the n^2 equal-area split:
+/// "lower" cells first (n(n+1)/2 of them), then "upper" ones.
+#[inline]
+fn sub_triangle(n: u32, b1: f32, b2: f32) -> usize {
+    let n = n as i64;
+    let (x, y) = (b1.max(0.0) * n as f32, b2.max(0.0) * n as f32);
+    let i = (x as i64).clamp(0, n - 1);
+    let j = (y as i64).clamp(0, n - 1 - i);
+    let upper = (x - i as f32) + (y - j as f32) > 1.0 && i + j < n - 1;
+    let row = |i: i64, len: i64| i * len - i * (i - 1) / 2;
+    (if upper {
+        n * (n + 1) / 2 + row(i, n - 1) + j
+    } else {
+        row(i, n) + j
+    }) as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cube_face_texels_cover_the_sphere() {
+        let n = 7;
+        let total: f64 = (0..n)
+            .flat_map(|i| (0..n).map(move |j| cube_texel_solid_angle(n, i, j) as f64))
+            .sum::<f64>()
+            * 6.0;
+        assert!((total - 4.0 * std::f64::consts::PI).abs() < 1e-5, "{total}");
+    }
+
+    #[test]
+    fn sub_triangles_are_a_bijection() {
+        for n in 1..6u32 {
+            let mut seen = vec![0; (n * n) as usize];
+            for i in 0..n {
+                for j in 0..n - i {
+                    for (du, dv, up) in [(0.3, 0.3, false), (0.7, 0.8, true)] {
+                        if up && i + j == n - 1 {
+                            continue;
+                        }
+                        let (b1, b2) = ((i as f32 + du) / n as f32, (j as f32 + dv) / n as f32);
+                        seen[sub_triangle(n, b1, b2)] += 1;
+                    }
+                }
+            }
+            assert!(seen.iter().all(|&c| c == 1), "n = {n}: {seen:?}");
+        }
+    }
+}

@@ -1,0 +1,104 @@
+//! Lightmaps: per-patch texel grids on diffuse surfaces holding the flux the light pass
+//! deposits, as exact fixed-point sums (so batches, threads and shards add up bit for bit), and
+//! the irradiance E = flux / (photons x texel area) the eye pass reads.
+
+pub mod inspect;
+mod layout;
+mod store;
+
+pub use layout::{Layout, Mapping, NO_PATCH, Patch};
+pub use store::{Header, PatchMeta, StoredPatch, read, write, write_patches};
+
+use glam::Vec3A;
+
+/// One lightmap: the flux sums of every texel of a scene's layout.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lightmap {
+    /// Hash of the scene it belongs to (`Scene::hash`).
+    pub scene_hash: u64,
+    /// Watts per quantum, per channel: flux = quanta x quantum.
+    pub quantum: [f64; 3],
+    /// Photons shot (the estimator's N), over all merged runs.
+    pub photons: u64,
+    /// The photon streams it holds: (seed, first batch, end batch), sorted, non-overlapping.
+    pub batches: Vec<(u64, u64, u64)>,
+    /// Deposited flux per texel and channel, in quanta (summed over photons, not yet / N).
+    pub quanta: Vec<[u64; 3]>,
+    /// Photons deposited per texel.
+    pub counts: Vec<u32>,
+}
+
+impl Lightmap {
+    /// An empty lightmap of `texels` texels.
+    pub fn new(scene_hash: u64, quantum: [f64; 3], texels: usize) -> Self {
+        Lightmap {
+            scene_hash,
+            quantum,
+            photons: 0,
+            batches: Vec::new(),
+            quanta: vec![[0; 3]; texels],
+            counts: vec![0; texels],
+        }
+    }
+
+    /// Irradiance (W/m^2) of every texel: deposited flux / (photons x texel area).
+    pub fn irradiance(&self, areas: &[f32]) -> Vec<Vec3A> {
+        let n = self.photons.max(1) as f64;
+        self.quanta
+            .iter()
+            .zip(areas)
+            .map(|(q, &a)| {
+                let e = |c: usize| (q[c] as f64 * self.quantum[c] / (n * a as f64)) as f32;
+                Vec3A::new(e(0), e(1), e(2))
+            })
+            .collect()
+    }
+
+    /// Adds `other` (the same scene, other photons) into this one: flux and counts add exactly.
+    pub fn merge(&mut self, other: &Lightmap) -> Result<(), String> {
+        if other.scene_hash != self.scene_hash {
+            return Err(format!(
+                "lightmaps of different scenes (scene hash {:016x} vs {:016x})",
+                self.scene_hash, other.scene_hash
+            ));
+        }
+        if other.quantum != self.quantum || other.quanta.len() != self.quanta.len() {
+            return Err("lightmaps with different layouts or flux quanta".into());
+        }
+        let mut batches = self.batches.clone();
+        batches.extend_from_slice(&other.batches);
+        self.batches = coalesce(batches)?;
+        self.photons += other.photons;
+        for (a, b) in self.quanta.iter_mut().zip(&other.quanta) {
+            for c in 0..3 {
+                a[c] = a[c].checked_add(b[c]).ok_or("flux sum overflows")?;
+            }
+        }
+        for (a, b) in self.counts.iter_mut().zip(&other.counts) {
+            *a = a.saturating_add(*b);
+        }
+        Ok(())
+    }
+}
+
+/// Sorts photon-stream ranges and joins adjacent ones; overlapping ranges (the same photons
+/// twice) are an error.
+pub fn coalesce(mut ranges: Vec<(u64, u64, u64)>) -> Result<Vec<(u64, u64, u64)>, String> {
+    ranges.sort_unstable();
+    let mut out: Vec<(u64, u64, u64)> = Vec::new();
+    for r in ranges {
+        match out.last_mut() {
+            Some(last) if last.0 == r.0 && r.1 < last.2 => {
+                return Err(format!(
+                    "both lightmaps hold photon batches {}..{} of seed {}: they are not independent",
+                    r.1,
+                    r.2.min(last.2),
+                    r.0
+                ));
+            }
+            Some(last) if last.0 == r.0 && r.1 == last.2 => last.2 = r.2,
+            _ => out.push(r),
+        }
+    }
+    Ok(out)
+}
