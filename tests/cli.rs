@@ -326,3 +326,221 @@ fn help_explains_every_render_flag() {
     let o = arvo(&["--help"]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("render"));
 }
+
+/// Runs `arvo light` on `scene` into `out` with extra flags.
+fn light(scene: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "light",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    arvo(&args)
+}
+
+#[test]
+fn light_shards_merge_to_the_single_run_and_inspect_reads_them() {
+    let dir = temp_dir("shards");
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let (whole, a, b, merged) = (
+        dir.join("whole.exr"),
+        dir.join("a.exr"),
+        dir.join("b.exr"),
+        dir.join("merged.exr"),
+    );
+    for (out, shard) in [(&whole, None), (&a, Some("0/2")), (&b, Some("1/2"))] {
+        let extra: Vec<&str> = match shard {
+            Some(s) => vec!["--photons", "100000", "--seed", "5", "--shard", s],
+            None => vec!["--photons", "100000", "--seed", "5"],
+        };
+        let o = light(&scene, out, &extra);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let o = arvo(&[
+        "merge",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-o",
+        merged.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (lw, pw, _) = arvo::lightmap::read(&whole).unwrap();
+    let (lm, pm, _) = arvo::lightmap::read(&merged).unwrap();
+    assert_eq!(lw, lm);
+    for (x, y) in pw.iter().zip(&pm) {
+        assert_eq!(x.meta, y.meta);
+        assert!(
+            x.irradiance
+                .iter()
+                .zip(&y.irradiance)
+                .all(|(p, q)| p.to_array().map(f32::to_bits) == q.to_array().map(f32::to_bits))
+        );
+    }
+    // merging a shard with itself repeats photons: refused
+    let o = arvo(&[
+        "merge",
+        a.to_str().unwrap(),
+        a.to_str().unwrap(),
+        "-o",
+        dir.join("twice.exr").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not independent"));
+
+    let o = arvo(&[
+        "inspect",
+        merged.to_str().unwrap(),
+        "--json",
+        "--out",
+        dir.join("pngs").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["photons"], 100000);
+    let patches = doc["patches"].as_array().unwrap();
+    assert_eq!(
+        patches.len(),
+        1,
+        "one diffuse surface, the floor quad: {patches:?}"
+    );
+    assert_eq!(patches[0]["surface"], "shapes[0] quad");
+    assert!(dir.join("pngs/atlas.png").exists() && dir.join("pngs/patch_00000.png").exists());
+    let o = arvo(&["inspect", merged.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("shapes[0] quad"));
+}
+
+#[test]
+fn a_lightmap_of_another_scene_or_a_corrupt_file_is_refused() {
+    let dir = temp_dir("refuse");
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let lm = dir.join("lm.exr");
+    assert!(light(&scene, &lm, &["--photons", "20000"]).status.success());
+    let other = dir.join("other.toml");
+    std::fs::write(&other, GOOD.replace("radius = 0.5", "radius = 0.45")).unwrap();
+    let out = dir.join("x.png");
+    let o = arvo(&[
+        "render",
+        other.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--lightmaps",
+        lm.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("made for another scene"));
+    assert!(!out.exists());
+    // --force accepts it when the layout still fits
+    let o = arvo(&[
+        "render",
+        other.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--lightmaps",
+        lm.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // merging lightmaps of different scenes
+    let lm2 = dir.join("lm2.exr");
+    assert!(
+        light(&other, &lm2, &["--photons", "20000", "--seed", "3"])
+            .status
+            .success()
+    );
+    let o = arvo(&[
+        "merge",
+        lm.to_str().unwrap(),
+        lm2.to_str().unwrap(),
+        "-o",
+        dir.join("m.exr").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different scenes"));
+    // truncated, garbage and foreign files
+    let bytes = std::fs::read(&lm).unwrap();
+    let truncated = dir.join("truncated.exr");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    let garbage = dir.join("garbage.exr");
+    std::fs::write(&garbage, b"not an exr at all").unwrap();
+    let frame = dir.join("frame.exr");
+    assert!(
+        arvo(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            frame.to_str().unwrap(),
+            "--forward-only",
+            "--quiet"
+        ])
+        .status
+        .success()
+    );
+    for bad in [&truncated, &garbage, &frame, &dir.join("missing.exr")] {
+        let o = arvo(&["inspect", bad.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{}: {err}", bad.display());
+        assert!(
+            err.contains(bad.file_name().unwrap().to_str().unwrap()) && !err.contains("panicked"),
+            "{err}"
+        );
+        let o = arvo(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--lightmaps",
+            bad.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+    }
+}
+
+#[test]
+fn two_pass_is_the_default_and_forward_only_lacks_the_caustic() {
+    let dir = temp_dir("modes");
+    let scene = scenes().join("glass_ball.toml");
+    let (two, fwd) = (dir.join("two.exr"), dir.join("fwd.exr"));
+    for (out, extra) in [
+        (&two, vec!["--photons", "300000"]),
+        (&fwd, vec!["--forward-only"]),
+    ] {
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "160",
+            "--spp",
+            "4",
+            "--quiet",
+        ];
+        args.extend(extra);
+        assert!(arvo(&args).status.success());
+    }
+    let (a, b) = (
+        arvo::image_io::read_exr(&two).unwrap(),
+        arvo::image_io::read_exr(&fwd).unwrap(),
+    );
+    // the brightest pixel of the two-pass image is the caustic, far above anything forward-only shows
+    let peak = |img: &arvo::image_io::Image| img.pixels.iter().map(|p| p.x).fold(0.0, f32::max);
+    assert!(
+        peak(&a) > 3.0 * peak(&b),
+        "two-pass peak {} vs forward-only {}",
+        peak(&a),
+        peak(&b)
+    );
+    let darker = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(p, q)| p.x < q.x * 0.999)
+        .count();
+    assert_eq!(darker, 0, "the lightmap only adds light");
+}
