@@ -3,60 +3,28 @@
 //! lecture's adaptive cut-off on each branch's weight.
 
 use crate::accel::SurfaceHit;
+use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
 use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
-use crate::sampling::{PixelSampler, sample_quad, sample_sphere_cone, stream};
-use crate::scene::{Light, Material, Scene};
+use crate::sampling::{PixelSampler, stream};
+use crate::scene::{Material, Scene};
 use glam::Vec3A;
 use obvhs::ray::Ray;
-use rayon::prelude::*;
 use std::f32::consts::FRAC_1_PI;
-
-/// Side of the square tiles the image is split into for the thread pool.
-pub const TILE: u32 = 32;
-
-/// Shadow rays stop this fraction short of the light, so its own surface never occludes it.
-const SHADOW_GAP: f32 = 1e-4;
-
-/// Number of tiles `render` reports progress over.
-pub fn tile_count(width: u32, height: u32) -> u64 {
-    width.div_ceil(TILE) as u64 * height.div_ceil(TILE) as u64
-}
 
 /// Renders the scene with its settings; `tile_done` is called once per finished tile.
 /// `lightmap` is the irradiance of every texel of `scene.layout` (two-pass), or None
 /// (forward-only: plain raytracing, no caustics). The result depends only on the scene, the
 /// lightmap and the seed, never on the thread count.
 pub fn render(scene: &Scene, lightmap: Option<&[Vec3A]>, tile_done: &(dyn Fn() + Sync)) -> Image {
-    let s = &scene.settings;
-    let (w, h) = (s.width, s.height);
-    let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE))
-        .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty)))
-        .collect();
     let eye = EyePass { scene, lightmap };
-    let done: Vec<Vec<Vec3A>> = tiles
-        .par_iter()
-        .map(|&(tx, ty)| {
-            let mut out = Vec::with_capacity((TILE * TILE) as usize);
-            for y in ty * TILE..((ty + 1) * TILE).min(h) {
-                for x in tx * TILE..((tx + 1) * TILE).min(w) {
-                    out.push(eye.pixel(x, y));
-                }
-            }
-            tile_done();
-            out
-        })
-        .collect();
-    let mut image = Image::new(w, h);
-    for (&(tx, ty), px) in tiles.iter().zip(&done) {
-        let tw = ((tx + 1) * TILE).min(w) - tx * TILE;
-        for (k, &v) in px.iter().enumerate() {
-            let (x, y) = (tx * TILE + k as u32 % tw, ty * TILE + k as u32 / tw);
-            image.pixels[(y * w + x) as usize] = v;
-        }
-    }
-    image
+    crate::tiles::render(
+        scene.settings.width,
+        scene.settings.height,
+        tile_done,
+        |x, y| eye.pixel(x, y),
+    )
 }
 
 /// Per-render state of the eye pass.
@@ -108,9 +76,14 @@ impl EyePass<'_> {
         let can_recurse = depth < scene.settings.max_depth;
         let threshold = scene.settings.threshold;
         match scene.materials[sh.info.material as usize] {
-            Material::Emitter { light } => self.emitted(light as usize, d, front),
+            Material::Emitter { light } => {
+                direct_light::emitted(&scene.lights[light as usize], d, front)
+            }
             Material::Diffuse { albedo } => {
-                albedo * FRAC_1_PI * (self.direct(&sh, ng, ns, sampler, k) + self.caustic(&sh))
+                albedo
+                    * FRAC_1_PI
+                    * (direct_light::irradiance(scene, sh.p, ng, ns, |i| sampler.get_2d(k, 1 + i))
+                        + self.caustic(&sh))
             }
             Material::Mirror { reflectance } => {
                 let w = weight * reflectance;
@@ -154,107 +127,6 @@ impl EyePass<'_> {
         }
     }
 
-    /// Radiance leaving an area light's surface toward the viewer.
-    fn emitted(&self, light: usize, d: Vec3A, front: bool) -> Vec3A {
-        match &self.scene.lights[light] {
-            Light::Sphere { radiance, .. } if front => *radiance,
-            Light::Quad { quad, radiance } if d.dot(quad.normal()) < 0.0 => *radiance,
-            _ => Vec3A::ZERO,
-        }
-    }
-
-    /// Irradiance at a diffuse point from every light, through shadow rays. Specular objects
-    /// block shadow rays: the light they pass on is the light pass's.
-    fn direct(
-        &self,
-        sh: &SurfaceHit,
-        ng: Vec3A,
-        ns: Vec3A,
-        sampler: &mut PixelSampler,
-        k: u32,
-    ) -> Vec3A {
-        let origin = offset_origin(sh.p, ng);
-        let mut e = Vec3A::ZERO;
-        for (i, light) in self.scene.lights.iter().enumerate() {
-            let toward = |wi: Vec3A| ns.dot(wi).max(0.0) * (ng.dot(wi) > 0.0) as u8 as f32;
-            e += match *light {
-                Light::Point {
-                    position,
-                    intensity,
-                } => {
-                    let v = position - sh.p;
-                    let dist = v.length();
-                    let wi = v / dist;
-                    let c = toward(wi);
-                    if c > 0.0 && self.visible(origin, wi, dist) {
-                        intensity * c / (dist * dist)
-                    } else {
-                        Vec3A::ZERO
-                    }
-                }
-                Light::Spot {
-                    position,
-                    axis,
-                    intensity,
-                    cutoff,
-                    beam,
-                } => {
-                    let v = position - sh.p;
-                    let dist = v.length();
-                    let wi = v / dist;
-                    let c = toward(wi) * Light::spot_falloff(axis, cutoff, beam, -wi);
-                    if c > 0.0 && self.visible(origin, wi, dist) {
-                        intensity * c / (dist * dist)
-                    } else {
-                        Vec3A::ZERO
-                    }
-                }
-                Light::Directional {
-                    direction,
-                    irradiance,
-                } => {
-                    let wi = -direction;
-                    let c = toward(wi);
-                    if c > 0.0 && self.visible(origin, wi, f32::INFINITY) {
-                        irradiance * c
-                    } else {
-                        Vec3A::ZERO
-                    }
-                }
-                Light::Sphere { sphere, radiance } => {
-                    let u = sampler.get_2d(k, 1 + i);
-                    match sample_sphere_cone(sh.p, &sphere, u) {
-                        Some((wi, dist, pdf)) => {
-                            let c = toward(wi);
-                            if c > 0.0 && self.visible(origin, wi, dist * (1.0 - SHADOW_GAP)) {
-                                radiance * c / pdf
-                            } else {
-                                Vec3A::ZERO
-                            }
-                        }
-                        None => Vec3A::ZERO,
-                    }
-                }
-                Light::Quad { quad, radiance } => {
-                    let y = sample_quad(&quad, sampler.get_2d(k, 1 + i));
-                    let v = y - sh.p;
-                    let dist2 = v.length_squared();
-                    let dist = dist2.sqrt();
-                    let wi = v / dist;
-                    let cos_l = -quad.normal().dot(wi);
-                    let c = toward(wi);
-                    if c > 0.0 && cos_l > 0.0 && self.visible(origin, wi, dist * (1.0 - SHADOW_GAP))
-                    {
-                        radiance * (c * cos_l * quad.area() / dist2)
-                    } else {
-                        Vec3A::ZERO
-                    }
-                }
-            };
-        }
-        e
-    }
-
     /// Irradiance the light pass left at a diffuse point (zero when forward-only).
     #[inline]
     fn caustic(&self, sh: &SurfaceHit) -> Vec3A {
@@ -266,12 +138,6 @@ impl EyePass<'_> {
             Some((patch, u, v)) => layout.filtered(e, patch, sh.info.local, u, v),
             None => Vec3A::ZERO,
         }
-    }
-
-    /// True when nothing lies between `origin` and `dist` along `wi`.
-    #[inline]
-    fn visible(&self, origin: Vec3A, wi: Vec3A, dist: f32) -> bool {
-        !self.scene.accel.occluded(&Ray::new(origin, wi, 0.0, dist))
     }
 }
 

@@ -2,14 +2,20 @@
 //! Data flows one way: scene file -> Scene -> (light pass -> Lightmap) -> eye pass -> Image.
 
 pub mod accel; // the BVH over all shapes: closest hit, any hit, surface data
+pub mod aov; // per-pixel buffers of the primary hits (masks, albedo, normal, depth)
+pub mod direct_light; // irradiance from the lights through shadow rays
 pub mod error; // the error type; input errors map to exit status 2
 pub mod eye_pass; // Whitted recursion from the camera
 pub mod geometry; // ray-shape intersection
 pub mod image_io; // EXR / PNG frames, tone mapping, atomic writes
 pub mod light_pass; // photons from the lights through specular chains into lightmaps
 pub mod lightmap; // patches, texel sums, the EXR store, merging
+pub mod metrics; // image error metrics (RMSE, relative MSE, mean ratio)
 pub mod optics; // Fresnel, Snell, reflection, Beer-Lambert
+pub mod reference; // unbiased references: light tracer, path tracer
 pub mod sampling; // deterministic streams, stratified samples, light sampling
+pub mod scatter; // stochastic specular scattering shared by the particle tracers
 pub mod scene; // scene files -> Scene
+pub mod tiles; // images computed in parallel over tiles
 
 pub use error::{Error, Result};

@@ -10,8 +10,8 @@
 use crate::accel::SurfaceHit;
 use crate::geometry::{Sphere, offset_origin};
 use crate::lightmap::Lightmap;
-use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
-use crate::sampling::{stream, to_frame};
+use crate::sampling::{stream, to_frame, uniform_sphere};
+use crate::scatter::{Transport, specular};
 use crate::scene::{Light, Material, Scene};
 use glam::Vec3A;
 use obvhs::ray::Ray;
@@ -279,7 +279,7 @@ impl<'a> Emission<'a> {
                 ))
             }
             Light::Sphere { sphere, radiance } => {
-                let n = uniform_sphere(rng);
+                let n = uniform_sphere((rng.random(), rng.random()));
                 let y = sphere.center + n * sphere.radius;
                 let (dir, k) = sample_cones(y, self.targets, rng)?;
                 let cos = n.dot(dir) as f64;
@@ -383,13 +383,6 @@ fn sample_discs(d: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec
     Some((x, PI * total / m as f64))
 }
 
-fn uniform_sphere(rng: &mut SmallRng) -> Vec3A {
-    let z = 1.0 - 2.0 * rng.random::<f32>();
-    let s = (1.0 - z * z).max(0.0).sqrt();
-    let phi = std::f32::consts::TAU * rng.random::<f32>();
-    Vec3A::new(s * phi.cos(), s * phi.sin(), z)
-}
-
 /// A scale for the flux a light sends toward the targets (exact for point and directional
 /// lights, a rough bound for the others); it sets the quantum and the light selection.
 fn reference_flux(light: &Light, targets: &[Sphere]) -> [f64; 3] {
@@ -458,36 +451,26 @@ impl PhotonTracer<'_> {
             } else {
                 (-sh.ng, -sh.ns)
             };
-            let dir = match scene.materials[sh.info.material as usize] {
+            let material = &scene.materials[sh.info.material as usize];
+            let dir = match material {
                 Material::Emitter { .. } => return Ledger::book(&mut ledger.absorbed, n),
                 Material::Diffuse { .. } if bounce == 0 => {
                     return Ledger::book(&mut ledger.dropped, n);
                 }
                 Material::Diffuse { .. } => return self.deposit(&sh, n, ledger),
-                Material::Mirror { reflectance } => {
-                    let kept = scaled(n, reflectance);
+                _ => {
+                    let u = rng.random::<f32>();
+                    let Some(b) = specular(material, d, ng, ns, front, hit.t, u, Transport::Flux)
+                    else {
+                        return;
+                    };
+                    let kept = scaled(n, b.weight);
                     Ledger::book(
                         &mut ledger.absorbed,
                         std::array::from_fn(|c| n[c] - kept[c]),
                     );
                     n = kept;
-                    reflect(d, ns)
-                }
-                Material::Dielectric { ior, absorption } => {
-                    if !front {
-                        let kept = scaled(n, beer_lambert(absorption, hit.t));
-                        Ledger::book(
-                            &mut ledger.absorbed,
-                            std::array::from_fn(|c| n[c] - kept[c]),
-                        );
-                        n = kept;
-                    }
-                    let eta = if front { ior } else { 1.0 / ior };
-                    let f = fresnel_dielectric((-d.dot(ns)).max(0.0), eta);
-                    match refract(d, ns, eta).filter(|t| t.dot(ng) < 0.0) {
-                        Some(t) if rng.random::<f32>() >= f => t,
-                        _ => reflect(d, ns),
-                    }
+                    b.dir
                 }
             };
             let side = if dir.dot(ng) > 0.0 { ng } else { -ng };

@@ -31,6 +31,19 @@ enum Command {
     Inspect(InspectArgs),
     /// Add lightmaps of the same scene shot with different seeds or shards into one.
     Merge(MergeArgs),
+    /// Compare image A with reference B (EXR): prints {rmse, relmse, mean_ratio, pixels} as JSON.
+    Diff(DiffArgs),
+}
+
+#[derive(Args)]
+struct DiffArgs {
+    /// The image to judge (.exr).
+    a: PathBuf,
+    /// The reference (.exr).
+    b: PathBuf,
+    /// Compare only where this PNG is white (e.g. mask_diffuse.png from render --aov).
+    #[arg(long)]
+    mask: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -82,8 +95,29 @@ struct RenderArgs {
     /// through glass or mirrors (caustics) is missing.
     #[arg(long)]
     forward_only: bool,
+    /// Integrator: twopass (light pass + Whitted eye pass, the default), lighttrace (unbiased
+    /// light tracing, budget --photons; shows only diffuse surfaces seen directly, caustics
+    /// included) or pathtrace (unbiased path tracing with next-event estimation, budget --spp;
+    /// never finds point or directional lights' caustics).
+    #[arg(long, value_enum, default_value_t = Integrator::Twopass)]
+    integrator: Integrator,
+    /// Also write per-pixel buffers of the primary hits here: hit kind masks (diffuse,
+    /// specular, none), object id, albedo, normal and depth.
+    #[arg(long, value_name = "DIR")]
+    aov: Option<PathBuf>,
     #[command(flatten)]
     common: Common,
+}
+
+/// The rendering methods.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Integrator {
+    /// Light pass into lightmaps, then the eye pass.
+    Twopass,
+    /// Light tracing (reference): photons from the lights connected to the camera.
+    Lighttrace,
+    /// Path tracing (reference) with next-event estimation.
+    Pathtrace,
 }
 
 #[derive(Args)]
@@ -151,6 +185,7 @@ fn main() -> ExitCode {
         Command::Light(a) => light(&a),
         Command::Inspect(a) => inspect_cmd(&a),
         Command::Merge(a) => merge(&a),
+        Command::Diff(a) => diff(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -192,37 +227,65 @@ fn render(args: &RenderArgs) -> Result<()> {
         .light
         .validate()
         .map_err(|m| Error::input(&args.scene, format!("{m} (after command-line overrides)")))?;
+    if args.integrator != Integrator::Twopass && (args.forward_only || args.lightmaps.is_some()) {
+        return Err(Error::Input(
+            "--forward-only and --lightmaps apply to --integrator twopass only".into(),
+        ));
+    }
     let pool = thread_pool(args.common.threads)?;
     let start = Instant::now();
-    let lightmap = if args.forward_only {
-        None
-    } else if let Some(path) = &args.lightmaps {
-        Some(stored_lightmap(&scene, path, args.force)?)
-    } else {
-        let opts = LightPassOptions {
-            photons: scene.light.photons,
-            seed: scene.settings.seed,
-            shard: (0, 1),
-        };
-        Some(pool.install(|| shoot(&scene, &opts, quiet)).0)
-    };
-    let irradiance = lightmap.as_ref().map(|l| l.irradiance(&scene.layout.areas));
     let s = scene.settings;
-    let bar = progress_bar(
-        "rendering",
-        eye_pass::tile_count(s.width, s.height),
-        "tiles",
-        quiet,
-    );
-    let image = pool.install(|| eye_pass::render(&scene, irradiance.as_deref(), &|| bar.inc(1)));
-    bar.finish_and_clear();
+    let tiles = arvo::tiles::tile_count(s.width, s.height);
+    let (image, mode) = match args.integrator {
+        Integrator::Twopass => {
+            let lightmap = if args.forward_only {
+                None
+            } else if let Some(path) = &args.lightmaps {
+                Some(stored_lightmap(&scene, path, args.force)?)
+            } else {
+                let opts = LightPassOptions {
+                    photons: scene.light.photons,
+                    seed: s.seed,
+                    shard: (0, 1),
+                };
+                Some(pool.install(|| shoot(&scene, &opts, quiet)).0)
+            };
+            let irradiance = lightmap.as_ref().map(|l| l.irradiance(&scene.layout.areas));
+            let bar = progress_bar("rendering", tiles, "tiles", quiet);
+            let image =
+                pool.install(|| eye_pass::render(&scene, irradiance.as_deref(), &|| bar.inc(1)));
+            bar.finish_and_clear();
+            let mode = match (&lightmap, &args.lightmaps) {
+                (None, _) => "forward-only".to_string(),
+                (Some(_), Some(p)) => format!("lightmaps from {}", p.display()),
+                (Some(l), None) => format!("two-pass, {} photons", l.photons),
+            };
+            (image, mode)
+        }
+        Integrator::Lighttrace => {
+            let bar = progress_bar("light tracing", 32, "chunks", quiet);
+            let image = pool.install(|| {
+                arvo::reference::light_trace(&scene, scene.light.photons, s.seed, &|| bar.inc(1))
+            });
+            bar.finish_and_clear();
+            (
+                image,
+                format!("light tracing, {} photons", scene.light.photons),
+            )
+        }
+        Integrator::Pathtrace => {
+            let bar = progress_bar("path tracing", tiles, "tiles", quiet);
+            let image =
+                pool.install(|| arvo::reference::path_trace(&scene, s.spp, s.seed, &|| bar.inc(1)));
+            bar.finish_and_clear();
+            (image, "path tracing".to_string())
+        }
+    };
     image_io::write(&image, &args.output, s.exposure)?;
+    if let Some(dir) = &args.aov {
+        arvo::aov::write(&pool.install(|| arvo::aov::render(&scene)), dir)?;
+    }
     if !quiet {
-        let mode = match (&lightmap, &args.lightmaps) {
-            (None, _) => "forward-only".to_string(),
-            (Some(_), Some(p)) => format!("lightmaps from {}", p.display()),
-            (Some(l), None) => format!("two-pass, {} photons", l.photons),
-        };
         eprintln!(
             "wrote {} ({}x{}, {} spp, {mode}, {} primitives, {} threads) in {:.2} s",
             args.output.display(),
@@ -429,6 +492,42 @@ fn merge(args: &MergeArgs) -> Result<()> {
             args.inputs.len()
         );
     }
+    Ok(())
+}
+
+fn diff(args: &DiffArgs) -> Result<()> {
+    let (a, b) = (image_io::read_exr(&args.a)?, image_io::read_exr(&args.b)?);
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(Error::input(
+            &args.a,
+            format!(
+                "is {}x{} but {} is {}x{}",
+                a.width,
+                a.height,
+                args.b.display(),
+                b.width,
+                b.height
+            ),
+        ));
+    }
+    let mask = match &args.mask {
+        Some(path) => {
+            let (w, h, m) = arvo::aov::read_mask(path)?;
+            if (w, h) != (a.width, a.height) {
+                return Err(Error::input(
+                    path,
+                    format!("mask is {w}x{h}, images are {}x{}", a.width, a.height),
+                ));
+            }
+            Some(m)
+        }
+        None => None,
+    };
+    let m = arvo::metrics::compare(&a, &b, mask.as_deref());
+    println!(
+        "{}",
+        serde_json::to_string(&m).map_err(|e| Error::Input(e.to_string()))?
+    );
     Ok(())
 }
 

@@ -87,6 +87,27 @@ pub fn to_frame(w: Vec3A, local: Vec3A) -> Vec3A {
     t * local.x + bt * local.y + w * local.z
 }
 
+/// A cosine-weighted direction about the unit normal `n` (pdf cos / pi).
+#[inline]
+pub fn cosine_hemisphere(n: Vec3A, u: (f32, f32)) -> Vec3A {
+    let r = u.0.sqrt();
+    let phi = std::f32::consts::TAU * u.1;
+    to_frame(
+        n,
+        Vec3A::new(r * phi.cos(), r * phi.sin(), (1.0 - u.0).max(0.0).sqrt()),
+    )
+    .normalize()
+}
+
+/// A uniform direction on the unit sphere.
+#[inline]
+pub fn uniform_sphere(u: (f32, f32)) -> Vec3A {
+    let z = 1.0 - 2.0 * u.0;
+    let s = (1.0 - z * z).max(0.0).sqrt();
+    let phi = std::f32::consts::TAU * u.1;
+    Vec3A::new(s * phi.cos(), s * phi.sin(), z)
+}
+
 /// A direction toward the sphere seen from `p`, uniform in its solid angle: (unit direction,
 /// distance to the sphere's surface, solid-angle pdf). None when `p` is inside the sphere.
 #[inline]

@@ -46,6 +46,30 @@ impl Camera {
     }
 }
 
+impl Camera {
+    /// Where world point `p` lands on a `width` x `height` film: (film x, film y, cosine of
+    /// its angle to the view axis, distance). None behind the camera or off the film.
+    #[inline]
+    pub fn project(&self, p: Vec3A, width: u32, height: u32) -> Option<(f32, f32, f32, f32)> {
+        let d = p - self.position;
+        let z = d.dot(self.forward);
+        if z <= 0.0 {
+            return None;
+        }
+        let (w, h) = (width as f32, height as f32);
+        let x = (d.dot(self.right) / z / self.tan_half_fov + 1.0) * 0.5 * w;
+        let y = (1.0 - d.dot(self.up) / z / (self.tan_half_fov * h / w)) * 0.5 * h;
+        let dist = d.length();
+        ((0.0..w).contains(&x) && (0.0..h).contains(&y)).then_some((x, y, z / dist, dist))
+    }
+
+    /// Area of one pixel on the image plane at unit distance (m^2 at 1 m).
+    pub fn pixel_area(&self, width: u32, height: u32) -> f32 {
+        let t = self.tan_half_fov;
+        (2.0 * t) * (2.0 * t * height as f32 / width as f32) / (width as f32 * height as f32)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -62,5 +86,10 @@ mod tests {
         let centre = cam.ray(100.0, 50.0, 200, 100).direction;
         assert!((centre - Vec3A::NEG_Z).length() < 1e-6);
         assert!(Camera::look_at(Vec3A::ZERO, Vec3A::Y, Vec3A::Y, 40.0).is_none());
+        // project inverts ray
+        let r = cam.ray(37.25, 81.5, 200, 100);
+        let (x, y, cos, dist) = cam.project(r.origin + r.direction * 3.0, 200, 100).unwrap();
+        assert!((x - 37.25).abs() < 1e-3 && (y - 81.5).abs() < 1e-3 && (dist - 3.0).abs() < 1e-5);
+        assert!((cos - r.direction.dot(cam.forward)).abs() < 1e-6);
     }
 }

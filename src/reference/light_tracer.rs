@@ -1,0 +1,266 @@
+//! Light tracing: photons from every light (all directions), through specular and diffuse
+//! bounces; each diffuse vertex is connected to the pinhole camera and splatted into its pixel.
+
+use super::{MAX_BOUNCES, ROULETTE_AFTER};
+use crate::geometry::{Sphere, offset_origin};
+use crate::image_io::Image;
+use crate::sampling::{cosine_hemisphere, stream, to_frame, uniform_sphere};
+use crate::scatter::{Transport, specular};
+use crate::scene::{Light, Material, Scene};
+use glam::Vec3A;
+use obvhs::ray::Ray;
+use rand::{RngExt, rngs::SmallRng};
+use rayon::prelude::*;
+use std::f32::consts::PI;
+
+/// Photons per batch (the unit of random streams).
+const BATCH: u64 = 1 << 12;
+/// The photon budget is split into this many chunks whatever the thread count; each chunk
+/// splats into its own image and the chunks are summed in order, so results are deterministic.
+const CHUNKS: u64 = 32;
+/// Chunks traced at once (each holds an image).
+const CHUNKS_AT_ONCE: u64 = 4;
+const SALT: u64 = 0x6c74_7261_6365_7221;
+
+/// Renders the scene's camera view by light tracing `photons` photons; `chunk_done` is called
+/// after each of the 32 chunks. Pixels hold radiance (box filter), like the eye pass.
+pub fn light_trace(
+    scene: &Scene,
+    photons: u64,
+    seed: u64,
+    chunk_done: &(dyn Fn() + Sync),
+) -> Image {
+    let s = &scene.settings;
+    let (w, h) = (s.width, s.height);
+    let world = match scene.accel.bounds() {
+        Some(b) => Sphere {
+            center: b.center(),
+            radius: 0.5 * b.diagonal().length() * 1.01 + 1e-3,
+        },
+        None => Sphere {
+            center: Vec3A::ZERO,
+            radius: 1.0,
+        },
+    };
+    let power: Vec<f32> = scene
+        .lights
+        .iter()
+        .map(|l| emitted_power(l, &world).max_element())
+        .collect();
+    let total: f32 = power.iter().sum();
+    let tracer = LightTracer {
+        scene,
+        world,
+        power,
+        total,
+        pixel_area: scene.camera.pixel_area(w, h),
+    };
+    let batches = photons.div_ceil(BATCH);
+    let mut sum = vec![[0f64; 3]; (w * h) as usize];
+    for group in (0..CHUNKS).step_by(CHUNKS_AT_ONCE as usize) {
+        let images: Vec<Vec<[f64; 3]>> = (group..(group + CHUNKS_AT_ONCE).min(CHUNKS))
+            .into_par_iter()
+            .map(|c| {
+                let mut img = vec![[0f64; 3]; (w * h) as usize];
+                for b in batches * c / CHUNKS..batches * (c + 1) / CHUNKS {
+                    let mut rng = stream(seed ^ SALT, b);
+                    for _ in b * BATCH..((b + 1) * BATCH).min(photons) {
+                        tracer.photon(&mut rng, &mut img);
+                    }
+                }
+                chunk_done();
+                img
+            })
+            .collect();
+        for img in images {
+            for (a, b) in sum.iter_mut().zip(img) {
+                for c in 0..3 {
+                    a[c] += b[c];
+                }
+            }
+        }
+    }
+    let n = photons.max(1) as f64;
+    let mut image = Image::new(w, h);
+    for (p, v) in image.pixels.iter_mut().zip(sum) {
+        *p = Vec3A::new((v[0] / n) as f32, (v[1] / n) as f32, (v[2] / n) as f32);
+    }
+    image
+}
+
+/// Total power (W) a light emits (directional: through the scene's bounding disc).
+fn emitted_power(light: &Light, world: &Sphere) -> Vec3A {
+    match *light {
+        Light::Point { intensity, .. } => intensity * 4.0 * PI,
+        Light::Spot {
+            intensity, cutoff, ..
+        } => intensity * (2.0 * PI * (1.0 - cutoff.cos())),
+        Light::Directional { irradiance, .. } => irradiance * PI * world.radius * world.radius,
+        Light::Sphere { sphere, radiance } => {
+            radiance * PI * 4.0 * PI * sphere.radius * sphere.radius
+        }
+        Light::Quad { quad, radiance } => radiance * PI * quad.area(),
+    }
+}
+
+struct LightTracer<'a> {
+    scene: &'a Scene,
+    world: Sphere,
+    power: Vec<f32>,
+    total: f32,
+    pixel_area: f32,
+}
+
+impl LightTracer<'_> {
+    /// A photon from a light chosen by power: its ray and flux (W).
+    fn emit(&self, rng: &mut SmallRng) -> Option<(Ray, Vec3A)> {
+        let mut pick = rng.random::<f32>() * self.total;
+        let i = self.power.iter().position(|&p| {
+            pick -= p;
+            pick < 0.0
+        })?;
+        let prob = self.power[i] / self.total;
+        let u2 = |rng: &mut SmallRng| (rng.random::<f32>(), rng.random::<f32>());
+        let (ray, flux) = match self.scene.lights[i] {
+            Light::Point {
+                position,
+                intensity,
+            } => (
+                Ray::new_inf(position, uniform_sphere(u2(rng))),
+                intensity * 4.0 * PI,
+            ),
+            Light::Spot {
+                position,
+                axis,
+                intensity,
+                cutoff,
+                beam,
+            } => {
+                let omc = 1.0 - cutoff.cos();
+                let cos = 1.0 - rng.random::<f32>() * omc;
+                let sin = (1.0 - cos * cos).max(0.0).sqrt();
+                let phi = 2.0 * PI * rng.random::<f32>();
+                let d =
+                    to_frame(axis, Vec3A::new(sin * phi.cos(), sin * phi.sin(), cos)).normalize();
+                (
+                    Ray::new_inf(position, d),
+                    intensity * Light::spot_falloff(axis, cutoff, beam, d) * 2.0 * PI * omc,
+                )
+            }
+            Light::Directional {
+                direction,
+                irradiance,
+            } => {
+                let r = self.world.radius * rng.random::<f32>().sqrt();
+                let phi = 2.0 * PI * rng.random::<f32>();
+                let x = self.world.center
+                    + to_frame(direction, Vec3A::new(r * phi.cos(), r * phi.sin(), 0.0))
+                    - direction * self.world.radius;
+                (
+                    Ray::new_inf(x, direction),
+                    irradiance * PI * self.world.radius * self.world.radius,
+                )
+            }
+            Light::Sphere { sphere, radiance } => {
+                let n = uniform_sphere(u2(rng));
+                let y = sphere.center + n * sphere.radius;
+                (
+                    Ray::new_inf(offset_origin(y, n), cosine_hemisphere(n, u2(rng))),
+                    radiance * PI * 4.0 * PI * sphere.radius * sphere.radius,
+                )
+            }
+            Light::Quad { quad, radiance } => {
+                let y = quad.origin
+                    + quad.edge_u * rng.random::<f32>()
+                    + quad.edge_v * rng.random::<f32>();
+                let n = quad.normal();
+                (
+                    Ray::new_inf(offset_origin(y, n), cosine_hemisphere(n, u2(rng))),
+                    radiance * PI * quad.area(),
+                )
+            }
+        };
+        Some((ray, flux / prob))
+    }
+
+    fn photon(&self, rng: &mut SmallRng, img: &mut [[f64; 3]]) {
+        let Some((mut ray, mut beta)) = self.emit(rng) else {
+            return;
+        };
+        let scene = self.scene;
+        let start = beta.max_element();
+        for bounce in 0..MAX_BOUNCES {
+            let Some(hit) = scene.accel.intersect(&ray) else {
+                return;
+            };
+            let sh = scene.accel.surface(&ray, &hit);
+            let d = ray.direction;
+            let front = d.dot(sh.ng) < 0.0;
+            let (ng, ns) = if front {
+                (sh.ng, sh.ns)
+            } else {
+                (-sh.ng, -sh.ns)
+            };
+            let material = &scene.materials[sh.info.material as usize];
+            let dir = match *material {
+                Material::Emitter { .. } => return,
+                Material::Diffuse { albedo } => {
+                    self.connect(sh.p, ng, ns, beta * albedo / PI, img);
+                    beta *= albedo;
+                    cosine_hemisphere(ns, (rng.random(), rng.random()))
+                }
+                _ => match specular(
+                    material,
+                    d,
+                    ng,
+                    ns,
+                    front,
+                    hit.t,
+                    rng.random(),
+                    Transport::Flux,
+                ) {
+                    Some(b) => {
+                        beta *= b.weight;
+                        b.dir
+                    }
+                    None => return,
+                },
+            };
+            let side = if dir.dot(ng) > 0.0 { ng } else { -ng };
+            ray = Ray::new(offset_origin(sh.p, side), dir, 0.0, f32::INFINITY);
+            if bounce >= ROULETTE_AFTER {
+                let p = (beta.max_element() / start).min(1.0);
+                if rng.random::<f32>() >= p {
+                    return;
+                }
+                beta /= p;
+            }
+        }
+    }
+
+    /// Splats the radiance a diffuse vertex at `p` (reflecting `f = beta * albedo / pi`) sends
+    /// to the camera into its pixel.
+    fn connect(&self, p: Vec3A, ng: Vec3A, ns: Vec3A, f: Vec3A, img: &mut [[f64; 3]]) {
+        let s = &self.scene.settings;
+        let cam = &self.scene.camera;
+        let Some((x, y, cos_cam, dist)) = cam.project(p, s.width, s.height) else {
+            return;
+        };
+        let wc = (cam.position - p) / dist;
+        let cos_p = ns.dot(wc);
+        if cos_p <= 0.0 || ng.dot(wc) <= 0.0 {
+            return;
+        }
+        if !crate::direct_light::visible(self.scene, offset_origin(p, ng), wc, dist * (1.0 - 1e-5))
+        {
+            return;
+        }
+        // pixel value = (1 / pixel area) * integral of L over the pixel's image-plane area:
+        // dA_image = cos_p dA / (d^2 cos^3) for a plane at unit distance
+        let v = f * (cos_p / (dist * dist * self.pixel_area * cos_cam * cos_cam * cos_cam));
+        let px = &mut img[(y as u32 * s.width + x as u32) as usize];
+        for c in 0..3 {
+            px[c] += v[c] as f64;
+        }
+    }
+}
