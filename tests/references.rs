@@ -1,0 +1,271 @@
+//! The reference integrators against each other and against two-pass, convergence with budget,
+//! and stability where methods fail.
+
+mod common;
+
+use arvo::image_io::Image;
+use arvo::light_pass::{self, LightPassOptions};
+use arvo::metrics::{Metrics, compare};
+use arvo::reference::{light_trace, path_trace};
+use arvo::scene::Scene;
+use common::scene;
+use std::time::{Duration, Instant};
+
+fn two_pass(s: &Scene, photons: u64, seed: u64) -> Image {
+    let (lm, ledger) = light_pass::run(
+        s,
+        &LightPassOptions {
+            photons,
+            seed,
+            shard: (0, 1),
+        },
+        &|| {},
+    );
+    let (inflow, outflow) = ledger.totals();
+    assert_eq!(inflow, outflow, "energy balance");
+    let e = lm.irradiance(&s.layout.areas);
+    arvo::eye_pass::render(s, Some(&e), &|| {})
+}
+
+fn diffuse_mask(s: &Scene) -> Vec<bool> {
+    arvo::aov::render(s)
+        .kind
+        .iter()
+        .map(|k| *k == arvo::aov::HitKind::Diffuse)
+        .collect()
+}
+
+fn finite(img: &Image) -> bool {
+    img.pixels
+        .iter()
+        .all(|p| p.is_finite() && p.min_element() >= 0.0)
+}
+
+/// A white floor, a glass ball and a point light: the floor is the only diffuse surface, so it
+/// cannot light itself and two-pass models every path the light tracer sees on it (but light
+/// that leaves the floor, enters the ball and lands on the floor again).
+const BALL: &str = r#"
+[render]
+width = 64
+height = 48
+spp = 16
+[lightmap]
+texel_size = 0.02
+[camera]
+position = [0.0, 1.6, 3.0]
+look_at = [0.0, 0.2, 0.0]
+fov = 45.0
+[materials.floor]
+type = "diffuse"
+albedo = [0.8, 0.8, 0.8]
+[materials.glass]
+type = "dielectric"
+ior = 1.5
+[[shapes]]
+type = "quad"
+material = "floor"
+origin = [-1.5, 0.0, 1.5]
+edge_u = [3.0, 0.0, 0.0]
+edge_v = [0.0, 0.0, -3.0]
+[[shapes]]
+type = "sphere"
+material = "glass"
+center = [0.0, 0.5, 0.0]
+radius = 0.5
+[[lights]]
+type = "point"
+position = [-0.8, 2.4, 0.6]
+intensity = [6.0, 6.0, 6.0]
+"#;
+
+#[test]
+fn light_tracer_and_path_tracer_agree_without_caustics() {
+    // a closed diffuse box lit by a quad light: every path both can find
+    let text = r#"
+[render]
+width = 32
+height = 32
+[camera]
+position = [0.0, 1.0, 3.4]
+look_at = [0.0, 1.0, 0.0]
+fov = 40.0
+[materials.white]
+type = "diffuse"
+albedo = [0.7, 0.7, 0.7]
+[materials.red]
+type = "diffuse"
+albedo = [0.7, 0.1, 0.1]
+[[shapes]]
+type = "box"
+material = "white"
+center = [0.0, 1.0, 0.0]
+size = [2.0, 2.0, 2.0]
+[[shapes]]
+type = "quad"
+material = "red"
+origin = [-0.99, 0.0, 0.99]
+edge_u = [0.0, 0.0, -1.98]
+edge_v = [0.0, 2.0, 0.0]
+[[lights]]
+type = "quad"
+origin = [-0.3, 1.99, -0.3]
+edge_u = [0.6, 0.0, 0.0]
+edge_v = [0.0, 0.0, 0.6]
+radiance = [10.0, 10.0, 10.0]
+"#;
+    // the camera sits outside the box's front face: cut it away
+    let s = scene(&text.replace("type = \"box\"\nmaterial = \"white\"\ncenter = [0.0, 1.0, 0.0]\nsize = [2.0, 2.0, 2.0]", "type = \"box\"\nmaterial = \"white\"\ncenter = [0.0, 1.0, -0.2]\nsize = [2.0, 2.0, 2.4]").replace("position = [0.0, 1.0, 3.4]", "position = [0.0, 1.0, 0.9]").replace("fov = 40.0", "fov = 80.0"));
+    let lt = light_trace(&s, 2_000_000, 1, &|| {});
+    let pt = path_trace(&s, 256, 2, &|| {});
+    let m = compare(&lt, &pt, Some(&diffuse_mask(&s)));
+    assert!((m.mean_ratio - 1.0).abs() < 0.02, "{m:?}");
+    assert!(m.relmse < 0.02, "{m:?}");
+}
+
+#[test]
+fn two_pass_and_light_tracing_agree_on_diffuse_pixels_as_budgets_grow() {
+    let s = scene(BALL);
+    let mask = diffuse_mask(&s);
+    let reference = light_trace(&s, 8_000_000, 3, &|| {});
+    let errors: Vec<Metrics> = [10_000u64, 100_000, 1_000_000]
+        .iter()
+        .map(|&n| compare(&two_pass(&s, n, 4), &reference, Some(&mask)))
+        .collect();
+    for m in &errors {
+        assert!((m.mean_ratio - 1.0).abs() < 0.03, "{errors:?}");
+    }
+    assert!(errors[2].relmse < 0.8 * errors[0].relmse, "{errors:?}");
+    // the bound at the largest budget (measured 0.057): what is left is mostly the 8M-photon
+    // light tracer's own noise, plus the light that leaves the floor and returns through the ball
+    assert!(errors[2].relmse < 0.07, "{errors:?}");
+}
+
+#[test]
+fn every_integrators_error_falls_with_its_budget() {
+    let s = scene(BALL);
+    let mask = diffuse_mask(&s);
+    let falls = |name: &str, images: Vec<Image>, reference: Image| {
+        let e: Vec<f64> = images
+            .iter()
+            .map(|i| compare(i, &reference, Some(&mask)).rmse)
+            .collect();
+        // a trend: each doubling of budget helps overall, noise allowed between neighbours
+        assert!(
+            e[3] < 0.7 * e[0] && e[2] < e[0] && e[3] < e[1],
+            "{name}: {e:?}"
+        );
+    };
+    let photons = [20_000u64, 80_000, 320_000, 1_280_000];
+    falls(
+        "two-pass",
+        photons.iter().map(|&n| two_pass(&s, n, 5)).collect(),
+        two_pass(&s, 8_000_000, 6),
+    );
+    falls(
+        "light tracing",
+        photons
+            .iter()
+            .map(|&n| light_trace(&s, n * 4, 7, &|| {}))
+            .collect(),
+        light_trace(&s, 20_000_000, 8, &|| {}),
+    );
+    let spp = [1u32, 4, 16, 64];
+    falls(
+        "path tracing",
+        spp.iter().map(|&n| path_trace(&s, n, 9, &|| {})).collect(),
+        path_trace(&s, 512, 10, &|| {}),
+    );
+}
+
+#[test]
+fn forward_only_error_on_caustic_pixels_does_not_fall() {
+    let s = scene(BALL);
+    let reference = two_pass(&s, 2_000_000, 11);
+    let forward = arvo::eye_pass::render(&s, None, &|| {});
+    // caustic pixels: where the lightmap adds at least half as much again
+    let caustic: Vec<bool> = reference
+        .pixels
+        .iter()
+        .zip(&forward.pixels)
+        .map(|(r, f)| r.x > 1.5 * f.x + 1e-3)
+        .collect();
+    assert!(caustic.iter().filter(|&&c| c).count() > 5);
+    let mut s2 = scene(BALL);
+    let errors: Vec<f64> = [1u32, 4, 16, 64]
+        .iter()
+        .map(|&spp| {
+            s2.settings.spp = spp;
+            compare(
+                &arvo::eye_pass::render(&s2, None, &|| {}),
+                &reference,
+                Some(&caustic),
+            )
+            .relmse
+        })
+        .collect();
+    assert!(
+        errors.iter().all(|&e| e > 0.1),
+        "forward-only cannot see caustics: {errors:?}"
+    );
+    assert!(errors[3] > 0.8 * errors[0], "{errors:?}");
+}
+
+/// Runs every method on `text` with small budgets: each must finish within `limit`, give finite
+/// non-negative pixels and, for the light pass, balance its energy exactly.
+fn stable(name: &str, text: &str, photons: u64) {
+    let start = Instant::now();
+    let s = scene(text);
+    assert!(finite(&two_pass(&s, photons, 12)), "{name}: two-pass");
+    assert!(
+        finite(&light_trace(&s, 20_000, 13, &|| {})),
+        "{name}: light tracing"
+    );
+    assert!(
+        finite(&path_trace(&s, 2, 14, &|| {})),
+        "{name}: path tracing"
+    );
+    assert!(
+        start.elapsed() < Duration::from_secs(60),
+        "{name}: took {:?}",
+        start.elapsed()
+    );
+}
+
+#[test]
+fn two_pass_stays_finite_with_few_photons_and_extreme_patches() {
+    stable("10 photons", BALL, 10);
+    stable(
+        "1-texel patches",
+        &BALL.replace("texel_size = 0.02", "texel_size = 100.0"),
+        50_000,
+    );
+    stable(
+        "very fine patches",
+        &BALL.replace("texel_size = 0.02", "texel_size = 0.0001"),
+        50_000,
+    );
+    // a patch far smaller than one texel
+    let tiny = BALL.replace("[[lights]]", "[[shapes]]\ntype = \"quad\"\nmaterial = \"floor\"\norigin = [0.3, 0.001, 0.3]\nedge_u = [0.001, 0.0, 0.0]\nedge_v = [0.0, 0.0, -0.001]\n[[lights]]");
+    stable(
+        "patch smaller than a texel",
+        &tiny.replace("texel_size = 0.02", "texel_size = 0.5"),
+        50_000,
+    );
+}
+
+#[test]
+fn hard_optical_configurations_finish_without_nan() {
+    let light_inside = BALL.replace("position = [-0.8, 2.4, 0.6]", "position = [0.0, 0.5, 0.1]");
+    stable("light inside glass", &light_inside, 50_000);
+    let nested = BALL.replace("[[lights]]", "[[shapes]]\ntype = \"sphere\"\nmaterial = \"glass\"\ncenter = [0.0, 0.5, 0.0]\nradius = 0.3\n[[shapes]]\ntype = \"sphere\"\nmaterial = \"glass\"\ncenter = [0.0, 0.5, 0.0]\nradius = 0.15\n[[lights]]");
+    stable("nested glass spheres", &nested, 50_000);
+    // a diamond-like box with the light inside: most photons are trapped by total internal
+    // reflection until the depth cap or roulette ends them
+    let trap = BALL.replace("ior = 1.5", "ior = 2.4").replace("type = \"sphere\"\nmaterial = \"glass\"\ncenter = [0.0, 0.5, 0.0]\nradius = 0.5", "type = \"box\"\nmaterial = \"glass\"\ncenter = [0.0, 0.5, 0.0]\nsize = [0.8, 0.8, 0.8]").replace("position = [-0.8, 2.4, 0.6]", "position = [0.05, 0.55, 0.02]");
+    stable("light-trapping glass", &trap, 50_000);
+    let grazing = BALL.replace(
+        "position = [-0.8, 2.4, 0.6]",
+        "position = [-6.0, 0.05, 0.0]",
+    );
+    stable("grazing receiver", &grazing, 50_000);
+}
