@@ -1,8 +1,9 @@
 //! arvo: a two-pass ("backwards raytracing", Arvo 1986) renderer for caustic-heavy scenes.
 //! Data flows one way: scene file -> Scene -> (light pass -> Lightmap) -> eye pass -> Image.
 
-pub mod accel; // the BVH over all shapes: closest hit, any hit, surface data
+pub mod accel;
 pub mod aov; // per-pixel buffers of the primary hits (masks, albedo, normal, depth)
+pub mod chart; // log-log error/time charts (plotters, bundled font) // the BVH over all shapes: closest hit, any hit, surface data
 pub mod direct_light; // irradiance from the lights through shadow rays
 pub mod error; // the error type; input errors map to exit status 2
 pub mod eye_pass; // Whitted recursion from the camera
@@ -16,6 +17,7 @@ pub mod reference; // unbiased references: light tracer, path tracer
 pub mod sampling; // deterministic streams, stratified samples, light sampling
 pub mod scatter; // stochastic specular scattering shared by the particle tracers
 pub mod scene; // scene files -> Scene
+pub mod sweep; // accuracy against time for every method
 pub mod tiles; // images computed in parallel over tiles
 
 pub use error::{Error, Result};

@@ -33,6 +33,32 @@ enum Command {
     Merge(MergeArgs),
     /// Compare image A with reference B (EXR): prints {rmse, relmse, mean_ratio, pixels} as JSON.
     Diff(DiffArgs),
+    /// Time every method at growing budgets against a high-budget reference: sweep.csv,
+    /// sweep.json and log-log charts of error against time.
+    Sweep(SweepArgs),
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// Directory for sweep.csv, sweep.json, chart.svg/png and chart_caustic.svg/png.
+    #[arg(long)]
+    out: PathBuf,
+    /// Stop raising a method's budget once its next run would take longer than this.
+    #[arg(long, default_value_t = 30.0)]
+    max_seconds: f64,
+    /// Image width (overrides render.width; alone keeps the aspect ratio).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Reference image (.exr of the same size); default: light tracing with --reference-photons.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Photons of the light-tracing reference (default: 2000 per pixel).
+    #[arg(long)]
+    reference_photons: Option<u64>,
+    #[command(flatten)]
+    common: Common,
 }
 
 #[derive(Args)]
@@ -101,6 +127,10 @@ struct RenderArgs {
     /// never finds point or directional lights' caustics).
     #[arg(long, value_enum, default_value_t = Integrator::Twopass)]
     integrator: Integrator,
+    /// Light tracing only: connect photons to the camera from at most this many diffuse
+    /// vertices (default: all; 1 keeps exactly the paths two-pass models, L S* D E).
+    #[arg(long, default_value_t = u32::MAX, hide_default_value = true)]
+    diffuse_depth: u32,
     /// Also write per-pixel buffers of the primary hits here: hit kind masks (diffuse,
     /// specular, none), object id, albedo, normal and depth.
     #[arg(long, value_name = "DIR")]
@@ -186,6 +216,7 @@ fn main() -> ExitCode {
         Command::Inspect(a) => inspect_cmd(&a),
         Command::Merge(a) => merge(&a),
         Command::Diff(a) => diff(&a),
+        Command::Sweep(a) => sweep(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -265,7 +296,13 @@ fn render(args: &RenderArgs) -> Result<()> {
         Integrator::Lighttrace => {
             let bar = progress_bar("light tracing", 32, "chunks", quiet);
             let image = pool.install(|| {
-                arvo::reference::light_trace(&scene, scene.light.photons, s.seed, &|| bar.inc(1))
+                arvo::reference::light_trace(
+                    &scene,
+                    scene.light.photons,
+                    s.seed,
+                    args.diffuse_depth,
+                    &|| bar.inc(1),
+                )
             });
             bar.finish_and_clear();
             (
@@ -528,6 +565,77 @@ fn diff(args: &DiffArgs) -> Result<()> {
         "{}",
         serde_json::to_string(&m).map_err(|e| Error::Input(e.to_string()))?
     );
+    Ok(())
+}
+
+fn sweep(args: &SweepArgs) -> Result<()> {
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
+    let quiet = args.common.quiet;
+    let base = load_scene(&args.scene, quiet)?;
+    let (w0, h0) = (base.settings.width, base.settings.height);
+    let width = args.width.unwrap_or(w0);
+    let height = ((width as f64 * h0 as f64 / w0 as f64).round() as u32).max(1);
+    let scene_at = |texel: Option<f32>| -> Result<Scene> {
+        let mut s = scene::load_with(&args.scene, texel)?;
+        (s.settings.width, s.settings.height) = (width, height);
+        s.settings
+            .validate()
+            .map_err(|m| Error::input(&args.scene, m))?;
+        Ok(s)
+    };
+    let reference = args
+        .reference
+        .as_deref()
+        .map(image_io::read_exr)
+        .transpose()?;
+    let opts = arvo::sweep::SweepOptions {
+        max_seconds: args.max_seconds,
+        reference,
+        reference_photons: args
+            .reference_photons
+            .unwrap_or(2000 * width as u64 * height as u64),
+    };
+    let pool = thread_pool(args.common.threads)?;
+    let log = |m: &str| {
+        if !quiet {
+            eprintln!("sweep: {m}");
+        }
+    };
+    let result = pool.install(|| arvo::sweep::run(&scene_at, &opts, &log))?;
+    let title = args
+        .scene
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    arvo::sweep::write(&result, &args.out, &title)?;
+    if !quiet {
+        for (what, target, times) in [
+            (
+                "diffuse pixels vs the truth",
+                result.target_relmse,
+                &result.time_to_error,
+            ),
+            (
+                "caustic pixels vs the model",
+                result.caustic_target_relmse,
+                &result.caustic_time_to_error,
+            ),
+        ] {
+            eprintln!("time to relative MSE {target:.4e} on {what}:");
+            for t in times {
+                let secs = t
+                    .seconds
+                    .map_or("not reached".into(), |s| format!("{s:.3} s"));
+                let ratio = t.speedup_over_light_tracing.map_or(String::new(), |r| {
+                    format!(" ({r:.1}x light tracing's speed)")
+                });
+                eprintln!("  {}: {secs}{ratio}", t.method);
+            }
+        }
+        eprintln!(
+            "wrote {}/sweep.csv, sweep.json, chart.svg, chart.png",
+            args.out.display()
+        );
+    }
     Ok(())
 }
 

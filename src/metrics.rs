@@ -9,7 +9,8 @@ pub struct Metrics {
     /// Root mean squared error over pixels and channels (radiance units).
     pub rmse: f64,
     /// Relative MSE: mean over pixels and channels of (a - b)^2 / (b^2 + eps), with
-    /// eps = (0.01 x mean of b)^2 so black reference pixels do not dominate.
+    /// eps = 0.01 x (mean of b)^2: the usual "+ 0.01" for an image of mean 1, made
+    /// scale-free, so near-black reference pixels do not dominate.
     pub relmse: f64,
     /// Mean of A over mean of B (1 when energy and units agree).
     pub mean_ratio: f64,
@@ -38,7 +39,7 @@ pub fn compare(a: &Image, b: &Image, mask: Option<&[bool]>) -> Metrics {
             / n
     };
     let (ma, mb) = (mean(a), mean(b));
-    let eps = (0.01 * mb).powi(2).max(f64::MIN_POSITIVE);
+    let eps = (0.01 * mb * mb).max(f64::MIN_POSITIVE);
     let (mut se, mut rel) = (0.0, 0.0);
     for &i in &idx {
         for c in 0..3 {
@@ -79,6 +80,6 @@ mod tests {
             (masked.rmse, masked.mean_ratio, masked.pixels),
             (0.0, 1.0, 1)
         );
-        assert!((m.relmse - 0.5 / (1.0 + 1e-4)).abs() < 1e-9);
+        assert!((m.relmse - 0.5 / 1.01).abs() < 1e-9);
     }
 }

@@ -115,7 +115,7 @@ radiance = [10.0, 10.0, 10.0]
 "#;
     // the camera sits outside the box's front face: cut it away
     let s = scene(&text.replace("type = \"box\"\nmaterial = \"white\"\ncenter = [0.0, 1.0, 0.0]\nsize = [2.0, 2.0, 2.0]", "type = \"box\"\nmaterial = \"white\"\ncenter = [0.0, 1.0, -0.2]\nsize = [2.0, 2.0, 2.4]").replace("position = [0.0, 1.0, 3.4]", "position = [0.0, 1.0, 0.9]").replace("fov = 40.0", "fov = 80.0"));
-    let lt = light_trace(&s, 2_000_000, 1, &|| {});
+    let lt = light_trace(&s, 2_000_000, 1, u32::MAX, &|| {});
     let pt = path_trace(&s, 256, 2, &|| {});
     let m = compare(&lt, &pt, Some(&diffuse_mask(&s)));
     assert!((m.mean_ratio - 1.0).abs() < 0.02, "{m:?}");
@@ -126,7 +126,7 @@ radiance = [10.0, 10.0, 10.0]
 fn two_pass_and_light_tracing_agree_on_diffuse_pixels_as_budgets_grow() {
     let s = scene(BALL);
     let mask = diffuse_mask(&s);
-    let reference = light_trace(&s, 8_000_000, 3, &|| {});
+    let reference = light_trace(&s, 8_000_000, 3, u32::MAX, &|| {});
     let errors: Vec<Metrics> = [10_000u64, 100_000, 1_000_000]
         .iter()
         .map(|&n| compare(&two_pass(&s, n, 4), &reference, Some(&mask)))
@@ -134,10 +134,11 @@ fn two_pass_and_light_tracing_agree_on_diffuse_pixels_as_budgets_grow() {
     for m in &errors {
         assert!((m.mean_ratio - 1.0).abs() < 0.03, "{errors:?}");
     }
-    assert!(errors[2].relmse < 0.8 * errors[0].relmse, "{errors:?}");
-    // the bound at the largest budget (measured 0.057): what is left is mostly the 8M-photon
-    // light tracer's own noise, plus the light that leaves the floor and returns through the ball
-    assert!(errors[2].relmse < 0.07, "{errors:?}");
+    assert!(errors[2].relmse < 0.95 * errors[1].relmse && errors[1].relmse < 0.95 * errors[0].relmse, "{errors:?}");
+    // the bound at the largest budget (measured 0.0136): what is left is mostly the 8M-photon
+    // light tracer's own noise, the one-texel blur of the lightmap at the caustic's sharp edge,
+    // and the light that leaves the floor and returns through the ball
+    assert!(errors[2].relmse < 0.02, "{errors:?}");
 }
 
 #[test]
@@ -165,9 +166,9 @@ fn every_integrators_error_falls_with_its_budget() {
         "light tracing",
         photons
             .iter()
-            .map(|&n| light_trace(&s, n * 4, 7, &|| {}))
+            .map(|&n| light_trace(&s, n * 4, 7, u32::MAX, &|| {}))
             .collect(),
-        light_trace(&s, 20_000_000, 8, &|| {}),
+        light_trace(&s, 20_000_000, 8, u32::MAX, &|| {}),
     );
     let spp = [1u32, 4, 16, 64];
     falls(
@@ -217,7 +218,7 @@ fn stable(name: &str, text: &str, photons: u64) {
     let s = scene(text);
     assert!(finite(&two_pass(&s, photons, 12)), "{name}: two-pass");
     assert!(
-        finite(&light_trace(&s, 20_000, 13, &|| {})),
+        finite(&light_trace(&s, 20_000, 13, u32::MAX, &|| {})),
         "{name}: light tracing"
     );
     assert!(

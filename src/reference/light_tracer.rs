@@ -23,11 +23,14 @@ const CHUNKS_AT_ONCE: u64 = 4;
 const SALT: u64 = 0x6c74_7261_6365_7221;
 
 /// Renders the scene's camera view by light tracing `photons` photons; `chunk_done` is called
-/// after each of the 32 chunks. Pixels hold radiance (box filter), like the eye pass.
+/// after each of the 32 chunks. Pixels hold radiance (box filter), like the eye pass. A photon
+/// connects to the camera from at most `diffuse_depth` diffuse vertices and then stops:
+/// `u32::MAX` gives every path (the truth), 1 exactly the paths two-pass models (L S* D E).
 pub fn light_trace(
     scene: &Scene,
     photons: u64,
     seed: u64,
+    diffuse_depth: u32,
     chunk_done: &(dyn Fn() + Sync),
 ) -> Image {
     let s = &scene.settings;
@@ -54,6 +57,7 @@ pub fn light_trace(
         power,
         total,
         pixel_area: scene.camera.pixel_area(w, h),
+        diffuse_depth,
     };
     let batches = photons.div_ceil(BATCH);
     let mut sum = vec![[0f64; 3]; (w * h) as usize];
@@ -109,6 +113,7 @@ struct LightTracer<'a> {
     power: Vec<f32>,
     total: f32,
     pixel_area: f32,
+    diffuse_depth: u32,
 }
 
 impl LightTracer<'_> {
@@ -189,6 +194,7 @@ impl LightTracer<'_> {
         };
         let scene = self.scene;
         let start = beta.max_element();
+        let mut diffuse_vertices = 0;
         for bounce in 0..MAX_BOUNCES {
             let Some(hit) = scene.accel.intersect(&ray) else {
                 return;
@@ -206,6 +212,10 @@ impl LightTracer<'_> {
                 Material::Emitter { .. } => return,
                 Material::Diffuse { albedo } => {
                     self.connect(sh.p, ng, ns, beta * albedo / PI, img);
+                    diffuse_vertices += 1;
+                    if diffuse_vertices >= self.diffuse_depth {
+                        return;
+                    }
                     beta *= albedo;
                     cosine_hemisphere(ns, (rng.random(), rng.random()))
                 }

@@ -13,14 +13,24 @@ use std::path::Path;
 
 /// Reads and builds the scene at `path`.
 pub fn load(path: &Path) -> Result<Scene> {
+    load_with(path, None)
+}
+
+/// Reads and builds the scene at `path`, with `texel_size` (m) replacing `lightmap.texel_size`.
+pub fn load_with(path: &Path, texel_size: Option<f32>) -> Result<Scene> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::input(path, format!("cannot read scene file: {e}")))?;
-    parse(&text, path)
+    parse_with(&text, path, texel_size)
 }
 
 /// Builds a scene from TOML `text`; `path` names it in messages and anchors relative mesh paths.
 pub fn parse(text: &str, path: &Path) -> Result<Scene> {
-    let file: SceneFile = toml::from_str(text).map_err(|e| {
+    parse_with(text, path, None)
+}
+
+/// `parse`, with `texel_size` (m) replacing `lightmap.texel_size`.
+pub fn parse_with(text: &str, path: &Path, texel_size: Option<f32>) -> Result<Scene> {
+    let mut file: SceneFile = toml::from_str(text).map_err(|e| {
         // a type error inside a tagged entry comes without its key: find it with a second pass
         let (field, e) = match super::file::locate(text) {
             Some((field, precise)) => (format!("{field}: "), precise),
@@ -36,6 +46,9 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene> {
             .to_string();
         Error::input(path, format!("{field}line {line}, column {col}: {message}"))
     })?;
+    if texel_size.is_some() {
+        file.lightmap.texel_size = texel_size;
+    }
     Builder::new(path)
         .scene(file)
         .map_err(|m| Error::input(path, m))

@@ -9,7 +9,7 @@ mod material;
 mod mesh;
 mod settings;
 
-pub use build::{load, parse};
+pub use build::{load, load_with, parse, parse_with};
 pub use camera::Camera;
 pub use light::Light;
 pub use material::Material;

@@ -1,0 +1,417 @@
+//! Accuracy against speed: each method at growing budgets, timed (wall clock, whole render) and
+//! measured on the diffuse-primary pixels and on the caustic pixels against two high-budget
+//! light-tracing references: the truth (every path), and the model (only the paths two-pass
+//! computes, L S* D E: light leaving the first diffuse vertex is not followed). The first shows
+//! what a user gets; the second separates each estimator's convergence from model bias.
+
+use crate::aov::{self, HitKind};
+use crate::error::{Error, Result};
+use crate::image_io::Image;
+use crate::light_pass::{self, LightPassOptions};
+use crate::metrics::{Metrics, compare};
+use crate::reference::{light_trace, path_trace};
+use crate::scene::Scene;
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+
+/// One timed render and its errors.
+#[derive(Clone, Debug, Serialize)]
+pub struct Run {
+    /// Curve it belongs to, e.g. `two-pass, texel 7.1 mm`.
+    pub method: String,
+    /// Its budget (photons or samples per pixel).
+    pub budget: u64,
+    /// What the budget counts.
+    pub unit: &'static str,
+    /// Wall-clock seconds of the whole render (light pass included).
+    pub seconds: f64,
+    /// Errors against the truth.
+    pub truth: Errors,
+    /// Errors against the model reference.
+    pub model: Errors,
+    /// Lightmap memory (bytes), two-pass only.
+    pub lightmap_bytes: usize,
+}
+
+/// Errors of one image against one reference.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Errors {
+    /// On the diffuse-primary pixels.
+    pub diffuse: Metrics,
+    /// On the caustic pixels.
+    pub caustic: Metrics,
+}
+
+/// The time a method needs to reach a common error.
+#[derive(Clone, Debug, Serialize)]
+pub struct TimeToError {
+    /// The method's curve.
+    pub method: String,
+    /// Seconds to reach the target (log-log interpolation between runs), if it did.
+    pub seconds: Option<f64>,
+    /// Light tracing's seconds over this method's.
+    pub speedup_over_light_tracing: Option<f64>,
+}
+
+/// A whole sweep.
+#[derive(Clone, Debug, Serialize)]
+pub struct Sweep {
+    /// Image size.
+    pub width: u32,
+    /// Image size.
+    pub height: u32,
+    /// How the reference was made.
+    pub reference: String,
+    /// Seconds the reference took (0 when given).
+    pub reference_seconds: f64,
+    /// Diffuse-primary pixels and, of those, caustic pixels.
+    pub pixels: (usize, usize),
+    /// Every run.
+    pub runs: Vec<Run>,
+    /// Common target against the truth on diffuse pixels: the relative MSE every method but
+    /// forward-only reached.
+    pub target_relmse: f64,
+    /// Time of each curve to reach it.
+    pub time_to_error: Vec<TimeToError>,
+    /// Common target against the model on caustic pixels.
+    pub caustic_target_relmse: f64,
+    /// Time of each curve to reach it.
+    pub caustic_time_to_error: Vec<TimeToError>,
+}
+
+/// Knobs of a sweep.
+pub struct SweepOptions {
+    /// No ladder goes on once a run would take longer than this (s).
+    pub max_seconds: f64,
+    /// A reference image; None: light tracing with `reference_photons`.
+    pub reference: Option<Image>,
+    /// Photons of the light-tracing reference.
+    pub reference_photons: u64,
+}
+
+/// Runs the sweep. `scene_at(texel)` loads the scene (with that texel size, or its own).
+pub fn run(
+    scene_at: &dyn Fn(Option<f32>) -> Result<Scene>,
+    opts: &SweepOptions,
+    log: &dyn Fn(&str),
+) -> Result<Sweep> {
+    let base = scene_at(None)?;
+    let (w, h) = (base.settings.width, base.settings.height);
+    let seed = base.settings.seed;
+    let no = &|| {};
+    let t = Instant::now();
+    let (truth, how) = match &opts.reference {
+        Some(img) if (img.width, img.height) != (w, h) => {
+            return Err(Error::Input(format!(
+                "reference is {}x{}, the sweep renders {w}x{h}",
+                img.width, img.height
+            )));
+        }
+        Some(img) => (img.clone(), "given".to_string()),
+        None => {
+            log(&format!(
+                "truth: light tracing {} photons",
+                opts.reference_photons
+            ));
+            (
+                light_trace(&base, opts.reference_photons, seed ^ 0x5eed, u32::MAX, no),
+                format!("light tracing, {} photons", opts.reference_photons),
+            )
+        }
+    };
+    log(&format!(
+        "model: light tracing {} photons, first diffuse vertex only",
+        opts.reference_photons
+    ));
+    let model = light_trace(&base, opts.reference_photons, seed ^ 0x5eed, 1, no);
+    let reference_seconds = t.elapsed().as_secs_f64();
+    let diffuse: Vec<bool> = aov::render(&base)
+        .kind
+        .iter()
+        .map(|k| *k == HitKind::Diffuse)
+        .collect();
+    // caustic pixels: diffuse pixels where the model holds clearly more than forward-only sees
+    let mut fwd_scene = scene_at(None)?;
+    fwd_scene.settings.spp = 64;
+    let forward = crate::eye_pass::render(&fwd_scene, None, no);
+    let caustic: Vec<bool> = (0..diffuse.len())
+        .map(|i| {
+            diffuse[i]
+                && model.pixels[i].max_element() > 1.5 * forward.pixels[i].max_element() + 1e-6
+        })
+        .collect();
+    let counts = (
+        diffuse.iter().filter(|&&d| d).count(),
+        caustic.iter().filter(|&&c| c).count(),
+    );
+    log(&format!(
+        "{} diffuse pixels, {} caustic pixels",
+        counts.0, counts.1
+    ));
+    let errors = |img: &Image, reference: &Image| Errors {
+        diffuse: compare(img, reference, Some(&diffuse)),
+        caustic: compare(img, reference, Some(&caustic)),
+    };
+
+    let mut runs = Vec::new();
+    let measure = |method: String,
+                   budget: u64,
+                   unit: &'static str,
+                   seconds: f64,
+                   img: &Image,
+                   bytes: usize| {
+        let run = Run {
+            method,
+            budget,
+            unit,
+            seconds,
+            truth: errors(img, &truth),
+            model: errors(img, &model),
+            lightmap_bytes: bytes,
+        };
+        log(&format!(
+            "{}: {} {} in {:.2} s; relMSE vs truth: diffuse {:.4}, caustic {:.4}; vs model: diffuse {:.4}, caustic {:.4}",
+            run.method,
+            run.budget,
+            run.unit,
+            run.seconds,
+            run.truth.diffuse.relmse,
+            run.truth.caustic.relmse,
+            run.model.diffuse.relmse,
+            run.model.caustic.relmse
+        ));
+        run
+    };
+    // a ladder of budgets growing 4x, stopped before a run would pass max_seconds
+    let ladder =
+        |first: u64, mut render: Box<dyn FnMut(u64) -> Result<Run> + '_>| -> Result<Vec<Run>> {
+            let mut out: Vec<Run> = Vec::new();
+            let mut budget = first;
+            loop {
+                let r = render(budget)?;
+                let next = r.seconds * 4.0;
+                out.push(r);
+                if next > opts.max_seconds || out.len() >= 8 {
+                    return Ok(out);
+                }
+                budget *= 4;
+            }
+        };
+    let default_texel = base.layout.texel_size;
+    for texel in [2.0 * default_texel, default_texel, 0.5 * default_texel] {
+        let s = scene_at(Some(texel))?;
+        let name = format!("two-pass, texel {:.2} mm", texel * 1000.0);
+        runs.extend(ladder(
+            10_000,
+            Box::new(|photons| {
+                let t = Instant::now();
+                let (lm, _) = light_pass::run(
+                    &s,
+                    &LightPassOptions {
+                        photons,
+                        seed,
+                        shard: (0, 1),
+                    },
+                    no,
+                );
+                let e = lm.irradiance(&s.layout.areas);
+                let img = crate::eye_pass::render(&s, Some(&e), no);
+                Ok(measure(
+                    name.clone(),
+                    photons,
+                    "photons",
+                    t.elapsed().as_secs_f64(),
+                    &img,
+                    s.layout.texels() * crate::lightmap::inspect::TEXEL_BYTES,
+                ))
+            }),
+        )?);
+    }
+    let mut fs = scene_at(None)?;
+    runs.extend(ladder(
+        1,
+        Box::new(|spp| {
+            fs.settings.spp = spp as u32;
+            let t = Instant::now();
+            let img = crate::eye_pass::render(&fs, None, no);
+            Ok(measure(
+                "forward-only".into(),
+                spp,
+                "spp",
+                t.elapsed().as_secs_f64(),
+                &img,
+                0,
+            ))
+        }),
+    )?);
+    runs.extend(ladder(
+        100_000,
+        Box::new(|photons| {
+            let t = Instant::now();
+            let img = light_trace(&base, photons, seed, u32::MAX, no);
+            Ok(measure(
+                "light tracing".into(),
+                photons,
+                "photons",
+                t.elapsed().as_secs_f64(),
+                &img,
+                0,
+            ))
+        }),
+    )?);
+    runs.extend(ladder(
+        1,
+        Box::new(|spp| {
+            let t = Instant::now();
+            let img = path_trace(&base, spp as u32, seed, no);
+            Ok(measure(
+                "path tracing".into(),
+                spp,
+                "spp",
+                t.elapsed().as_secs_f64(),
+                &img,
+                0,
+            ))
+        }),
+    )?);
+    let (target_relmse, time_to_error) = times_to_error(&runs, |r| r.truth.diffuse.relmse);
+    let (caustic_target_relmse, caustic_time_to_error) =
+        times_to_error(&runs, |r| r.model.caustic.relmse);
+    Ok(Sweep {
+        width: w,
+        height: h,
+        reference: how,
+        reference_seconds,
+        pixels: counts,
+        runs,
+        target_relmse,
+        time_to_error,
+        caustic_target_relmse,
+        caustic_time_to_error,
+    })
+}
+
+/// Curve names in first-appearance order.
+fn curves(runs: &[Run]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for r in runs {
+        if !names.contains(&r.method) {
+            names.push(r.method.clone());
+        }
+    }
+    names
+}
+
+/// The common target of error `err` (the largest of the curves' best errors, forward-only
+/// aside: one every other curve reached) and each curve's time to it.
+fn times_to_error(runs: &[Run], err: impl Fn(&Run) -> f64) -> (f64, Vec<TimeToError>) {
+    let names = curves(runs);
+    let best = |name: &str| {
+        runs.iter()
+            .filter(|r| r.method == name)
+            .map(&err)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let target = names
+        .iter()
+        .filter(|n| *n != "forward-only")
+        .map(|n| best(n))
+        .fold(0.0, f64::max);
+    let time = |name: &str| -> Option<f64> {
+        let pts: Vec<(f64, f64)> = runs
+            .iter()
+            .filter(|r| r.method == name)
+            .map(|r| (r.seconds, err(r)))
+            .collect();
+        let k = pts.iter().position(|p| p.1 <= target)?;
+        if k == 0 {
+            return Some(pts[0].0);
+        }
+        let ((t0, e0), (t1, e1)) = (pts[k - 1], pts[k]);
+        let f = (e0.ln() - target.ln()) / (e0.ln() - e1.ln()).max(1e-12);
+        Some((t0.ln() + f * (t1.ln() - t0.ln())).exp())
+    };
+    let lt = time("light tracing");
+    let out = names
+        .iter()
+        .map(|n| {
+            let seconds = time(n);
+            TimeToError {
+                method: n.clone(),
+                seconds,
+                speedup_over_light_tracing: lt.zip(seconds).map(|(a, b)| a / b),
+            }
+        })
+        .collect();
+    (target, out)
+}
+
+/// Writes `sweep.csv`, `sweep.json`, `chart.svg` and `chart.png` (relative MSE against the
+/// truth on diffuse pixels, against time) and `chart_caustic.*` (against the model on caustic
+/// pixels) into `dir`.
+pub fn write(sweep: &Sweep, dir: &Path, title: &str) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut csv = String::from("method,budget,unit,seconds,lightmap_bytes");
+    for reference in ["truth", "model"] {
+        for region in ["diffuse", "caustic"] {
+            for m in ["rmse", "relmse", "mean_ratio"] {
+                csv += &format!(",{reference}_{region}_{m}");
+            }
+        }
+    }
+    csv.push('\n');
+    for r in &sweep.runs {
+        csv += &format!(
+            "{},{},{},{:.4},{}",
+            r.method, r.budget, r.unit, r.seconds, r.lightmap_bytes
+        );
+        for e in [&r.truth, &r.model] {
+            for m in [&e.diffuse, &e.caustic] {
+                csv += &format!(",{:.6e},{:.6e},{:.5}", m.rmse, m.relmse, m.mean_ratio);
+            }
+        }
+        csv.push('\n');
+    }
+    let csv_path = dir.join("sweep.csv");
+    crate::image_io::write_atomically(&csv_path, |tmp| {
+        std::fs::write(tmp, &csv).map_err(|e| Error::io(&csv_path, e))
+    })?;
+    let json = serde_json::to_string_pretty(sweep).map_err(|e| Error::Input(e.to_string()))?;
+    let json_path = dir.join("sweep.json");
+    crate::image_io::write_atomically(&json_path, |tmp| {
+        std::fs::write(tmp, &json).map_err(|e| Error::io(&json_path, e))
+    })?;
+    type Pick = fn(&Run) -> f64;
+    let charts: [(&str, &str, Pick); 2] = [
+        ("chart", "diffuse pixels vs the truth", |r| {
+            r.truth.diffuse.relmse
+        }),
+        ("chart_caustic", "caustic pixels vs the model", |r| {
+            r.model.caustic.relmse
+        }),
+    ];
+    for (stem, what, pick) in charts {
+        let curves: Vec<crate::chart::Curve> = curves(&sweep.runs)
+            .into_iter()
+            .map(|name| crate::chart::Curve {
+                points: sweep
+                    .runs
+                    .iter()
+                    .filter(|r| r.method == name)
+                    .map(|r| (r.seconds, pick(r)))
+                    .collect(),
+                name,
+            })
+            .collect();
+        crate::chart::write(
+            dir,
+            stem,
+            &format!("{title}: error on {what}"),
+            "wall-clock seconds (whole render)",
+            "relative MSE",
+            &curves,
+        )?;
+    }
+    Ok(())
+}
