@@ -126,19 +126,23 @@ radiance = [10.0, 10.0, 10.0]
 fn two_pass_and_light_tracing_agree_on_diffuse_pixels_as_budgets_grow() {
     let s = scene(BALL);
     let mask = diffuse_mask(&s);
-    let reference = light_trace(&s, 8_000_000, 3, u32::MAX, &|| {});
-    let errors: Vec<Metrics> = [10_000u64, 100_000, 1_000_000]
+    let reference = light_trace(&s, 16_000_000, 3, u32::MAX, &|| {});
+    let errors: Vec<Metrics> = [3_000u64, 30_000, 300_000]
         .iter()
         .map(|&n| compare(&two_pass(&s, n, 4), &reference, Some(&mask)))
         .collect();
     for m in &errors {
         assert!((m.mean_ratio - 1.0).abs() < 0.03, "{errors:?}");
     }
-    assert!(errors[2].relmse < 0.95 * errors[1].relmse && errors[1].relmse < 0.95 * errors[0].relmse, "{errors:?}");
-    // the bound at the largest budget (measured 0.0136): what is left is mostly the 8M-photon
-    // light tracer's own noise, the one-texel blur of the lightmap at the caustic's sharp edge,
-    // and the light that leaves the floor and returns through the ball
-    assert!(errors[2].relmse < 0.02, "{errors:?}");
+    // falls until the reference's own noise is reached
+    assert!(
+        errors[1].relmse < 0.9 * errors[0].relmse && errors[2].relmse < 1.02 * errors[1].relmse,
+        "{errors:?}"
+    );
+    // the bound at the largest budget: what is left is the 16M-photon light tracer's own noise,
+    // the one-texel blur of the lightmap at the caustic's sharp edge, and the light that leaves
+    // the floor and returns through the ball (which two-pass does not model)
+    assert!(errors[2].relmse < 0.016, "{errors:?}");
 }
 
 #[test]
