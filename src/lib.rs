@@ -4,9 +4,11 @@
 pub mod accel;
 pub mod aov; // per-pixel buffers of the primary hits (masks, albedo, normal, depth)
 pub mod chart; // log-log error/time charts (plotters, bundled font) // the BVH over all shapes: closest hit, any hit, surface data
+pub mod compare; // forward-only vs two-pass vs reference: heat maps, metrics, HTML page
 pub mod direct_light; // irradiance from the lights through shadow rays
 pub mod error; // the error type; input errors map to exit status 2
 pub mod eye_pass; // Whitted recursion from the camera
+pub mod false_colour; // false-colour maps and labelled colour bars
 pub mod geometry; // ray-shape intersection
 pub mod image_io; // EXR / PNG frames, tone mapping, atomic writes
 pub mod light_pass; // photons from the lights through specular chains into lightmaps

@@ -33,9 +33,35 @@ enum Command {
     Merge(MergeArgs),
     /// Compare image A with reference B (EXR): prints {rmse, relmse, mean_ratio, pixels} as JSON.
     Diff(DiffArgs),
+    /// Render forward-only, two-pass and a reference; write the images, difference heat maps,
+    /// metrics.json and a self-contained index.html with a wipe slider.
+    Compare(CompareArgs),
     /// Time every method at growing budgets against a high-budget reference: sweep.csv,
     /// sweep.json and log-log charts of error against time.
     Sweep(SweepArgs),
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// Scene file (TOML).
+    scene: PathBuf,
+    /// Directory for the images, heat maps, metrics.json and index.html.
+    #[arg(long)]
+    out: PathBuf,
+    /// Reference image (.exr of the same size); default: light tracing with --reference-photons.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Photons of the light-tracing reference (default: 2000 per pixel).
+    #[arg(long)]
+    reference_photons: Option<u64>,
+    /// Image width (overrides render.width; alone keeps the aspect ratio).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Photons of the two-pass render (overrides lightmap.photons).
+    #[arg(long)]
+    photons: Option<u64>,
+    #[command(flatten)]
+    common: Common,
 }
 
 #[derive(Args)]
@@ -217,6 +243,7 @@ fn main() -> ExitCode {
         Command::Merge(a) => merge(&a),
         Command::Diff(a) => diff(&a),
         Command::Sweep(a) => sweep(&a),
+        Command::Compare(a) => compare_cmd(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -236,11 +263,7 @@ fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
 
 fn load_scene(path: &Path, quiet: bool) -> Result<Scene> {
     let scene = scene::load(path)?;
-    if !quiet {
-        for w in &scene.warnings {
-            eprintln!("warning: {w}");
-        }
-    }
+    print_warnings(&scene, quiet);
     Ok(scene)
 }
 
@@ -568,21 +591,80 @@ fn diff(args: &DiffArgs) -> Result<()> {
     Ok(())
 }
 
+/// The scene at `path` rendered `width` wide (keeping its aspect ratio), with `texel` (m)
+/// replacing its lightmap texel size.
+fn scene_at_width(path: &Path, width: Option<u32>, texel: Option<f32>) -> Result<Scene> {
+    let mut s = scene::load_with(path, texel)?;
+    if let Some(w) = width {
+        let aspect = s.settings.height as f64 / s.settings.width as f64;
+        (s.settings.width, s.settings.height) = (w, ((w as f64 * aspect).round() as u32).max(1));
+    }
+    s.settings.validate().map_err(|m| Error::input(path, m))?;
+    Ok(s)
+}
+
+fn print_warnings(scene: &Scene, quiet: bool) {
+    if !quiet {
+        for w in &scene.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+}
+
+fn compare_cmd(args: &CompareArgs) -> Result<()> {
+    let quiet = args.common.quiet;
+    let mut scene = scene_at_width(&args.scene, args.width, None)?;
+    print_warnings(&scene, quiet);
+    scene.light.photons = args.photons.unwrap_or(scene.light.photons);
+    scene
+        .light
+        .validate()
+        .map_err(|m| Error::input(&args.scene, m))?;
+    let s = scene.settings;
+    let opts = arvo::compare::CompareOptions {
+        reference: args
+            .reference
+            .as_deref()
+            .map(image_io::read_exr)
+            .transpose()?,
+        reference_photons: args
+            .reference_photons
+            .unwrap_or(2000 * s.width as u64 * s.height as u64),
+    };
+    let pool = thread_pool(args.common.threads)?;
+    let log = |m: &str| {
+        if !quiet {
+            eprintln!("compare: {m}");
+        }
+    };
+    let c = pool.install(|| arvo::compare::run(&scene, &opts, &log))?;
+    let title = args
+        .scene
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    arvo::compare::write(&c, &args.out, &title, s.exposure)?;
+    if !quiet {
+        for (name, m) in [
+            ("forward-only", &c.forward_metrics),
+            ("two-pass", &c.twopass_metrics),
+        ] {
+            eprintln!(
+                "{name}: {:.2} s; diffuse pixels: rmse {:.4e}, relmse {:.4e}, mean ratio {:.4}",
+                m.seconds, m.diffuse.rmse, m.diffuse.relmse, m.diffuse.mean_ratio
+            );
+        }
+        eprintln!("wrote {}/index.html", args.out.display());
+    }
+    Ok(())
+}
+
 fn sweep(args: &SweepArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     let quiet = args.common.quiet;
-    let base = load_scene(&args.scene, quiet)?;
-    let (w0, h0) = (base.settings.width, base.settings.height);
-    let width = args.width.unwrap_or(w0);
-    let height = ((width as f64 * h0 as f64 / w0 as f64).round() as u32).max(1);
-    let scene_at = |texel: Option<f32>| -> Result<Scene> {
-        let mut s = scene::load_with(&args.scene, texel)?;
-        (s.settings.width, s.settings.height) = (width, height);
-        s.settings
-            .validate()
-            .map_err(|m| Error::input(&args.scene, m))?;
-        Ok(s)
-    };
+    let base = scene_at_width(&args.scene, args.width, None)?;
+    print_warnings(&base, quiet);
+    let (width, height) = (base.settings.width, base.settings.height);
+    let scene_at = |texel: Option<f32>| scene_at_width(&args.scene, args.width, texel);
     let reference = args
         .reference
         .as_deref()

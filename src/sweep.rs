@@ -18,7 +18,7 @@ use std::time::Instant;
 /// One timed render and its errors.
 #[derive(Clone, Debug, Serialize)]
 pub struct Run {
-    /// Curve it belongs to, e.g. `two-pass, texel 7.1 mm`.
+    /// Curve it belongs to, e.g. `two-pass (texel 7.10 mm)`.
     pub method: String,
     /// Its budget (photons or samples per pixel).
     pub budget: u64,
@@ -69,12 +69,12 @@ pub struct Sweep {
     pub pixels: (usize, usize),
     /// Every run.
     pub runs: Vec<Run>,
-    /// Common target against the truth on diffuse pixels: the relative MSE every method but
-    /// forward-only reached.
+    /// Common target against the truth on diffuse pixels: the best relative MSE light tracing
+    /// reached.
     pub target_relmse: f64,
     /// Time of each curve to reach it.
     pub time_to_error: Vec<TimeToError>,
-    /// Common target against the model on caustic pixels.
+    /// Common target against the model on caustic pixels (light tracing's best).
     pub caustic_target_relmse: f64,
     /// Time of each curve to reach it.
     pub caustic_time_to_error: Vec<TimeToError>,
@@ -201,7 +201,7 @@ pub fn run(
     let default_texel = base.layout.texel_size;
     for texel in [2.0 * default_texel, default_texel, 0.5 * default_texel] {
         let s = scene_at(Some(texel))?;
-        let name = format!("two-pass, texel {:.2} mm", texel * 1000.0);
+        let name = format!("two-pass (texel {:.2} mm)", texel * 1000.0);
         runs.extend(ladder(
             10_000,
             Box::new(|photons| {
@@ -303,8 +303,8 @@ fn curves(runs: &[Run]) -> Vec<String> {
     names
 }
 
-/// The common target of error `err` (the largest of the curves' best errors, forward-only
-/// aside: one every other curve reached) and each curve's time to it.
+/// The common target of error `err` (the best light tracing reached: the bar is to reach a
+/// light tracer's error sooner) and each curve's time to it.
 fn times_to_error(runs: &[Run], err: impl Fn(&Run) -> f64) -> (f64, Vec<TimeToError>) {
     let names = curves(runs);
     let best = |name: &str| {
@@ -313,11 +313,7 @@ fn times_to_error(runs: &[Run], err: impl Fn(&Run) -> f64) -> (f64, Vec<TimeToEr
             .map(&err)
             .fold(f64::INFINITY, f64::min)
     };
-    let target = names
-        .iter()
-        .filter(|n| *n != "forward-only")
-        .map(|n| best(n))
-        .fold(0.0, f64::max);
+    let target = best("light tracing");
     let time = |name: &str| -> Option<f64> {
         let pts: Vec<(f64, f64)> = runs
             .iter()

@@ -4,6 +4,7 @@
 use super::Lightmap;
 use super::store::StoredPatch;
 use crate::error::{Error, Result};
+use crate::false_colour::{log_colour, with_colour_bar};
 use serde::Serialize;
 use std::path::Path;
 
@@ -77,33 +78,8 @@ pub fn summarize(lightmap: &Lightmap, patches: &[StoredPatch]) -> Vec<PatchSumma
         .collect()
 }
 
-/// Viridis, sampled at five stops.
-const STOPS: [[f32; 3]; 5] = [
-    [68.0, 1.0, 84.0],
-    [59.0, 82.0, 139.0],
-    [33.0, 145.0, 140.0],
-    [94.0, 201.0, 98.0],
-    [253.0, 231.0, 37.0],
-];
-
 /// Decades of irradiance below the peak that the false colours span.
 pub const DECADES: f32 = 3.0;
-
-/// The false colour of irradiance `e` on a log scale ending at `peak`; black for nothing.
-pub fn false_colour(e: f32, peak: f32) -> [u8; 3] {
-    if !(e > 0.0 && peak > 0.0) {
-        return [0, 0, 0];
-    }
-    let t = (((e / peak).log10() + DECADES) / DECADES).clamp(0.0, 1.0);
-    colour_at(t)
-}
-
-fn colour_at(t: f32) -> [u8; 3] {
-    let x = t * (STOPS.len() - 1) as f32;
-    let i = (x as usize).min(STOPS.len() - 2);
-    let f = x - i as f32;
-    std::array::from_fn(|c| (STOPS[i][c] * (1.0 - f) + STOPS[i + 1][c] * f).round() as u8)
-}
 
 /// Writes `patch_NNNNN.png` per patch and `atlas.png` into `dir`, on one colour scale.
 pub fn write_pngs(dir: &Path, patches: &[StoredPatch]) -> Result<()> {
@@ -137,12 +113,12 @@ fn patch_image(p: &StoredPatch, peak: f32) -> image::RgbImage {
     let (w, h) = (pw.div_ceil(step), ph.div_ceil(step));
     image::RgbImage::from_fn(w as u32, h as u32, |x, y| {
         let e = p.irradiance[(y as usize * step) * pw + x as usize * step].max_element();
-        image::Rgb(false_colour(e, peak))
+        image::Rgb(log_colour(e, peak, DECADES))
     })
 }
 
 /// All tiles (each at most 256 px a side) packed in rows, above a colour bar labelled with
-/// its range in W/m^2.
+/// its range in W/m^2 (log scale).
 fn atlas(tiles: &[image::RgbImage], peak: f32) -> image::RgbImage {
     const WIDTH: u32 = 1024;
     const GAP: u32 = 4;
@@ -164,8 +140,7 @@ fn atlas(tiles: &[image::RgbImage], peak: f32) -> image::RgbImage {
         x += w + GAP;
         row = row.max(h);
     }
-    let bar_top = y + row + 3 * GAP;
-    let mut img = image::RgbImage::from_pixel(WIDTH, bar_top + 40, image::Rgb([24, 24, 24]));
+    let mut img = image::RgbImage::from_pixel(WIDTH, y + row + GAP, image::Rgb([24, 24, 24]));
     for (t, &(x0, y0, w, h)) in tiles.iter().zip(&places) {
         for j in 0..h {
             for i in 0..w {
@@ -177,72 +152,9 @@ fn atlas(tiles: &[image::RgbImage], peak: f32) -> image::RgbImage {
             }
         }
     }
-    for i in 0..WIDTH - 2 * GAP {
-        let c = image::Rgb(colour_at(i as f32 / (WIDTH - 2 * GAP - 1) as f32));
-        for j in 0..12 {
-            img.put_pixel(GAP + i, bar_top + j, c);
-        }
-    }
-    let low = format!("{:.2e}", peak * 10f32.powf(-DECADES));
-    let high = format!("{peak:.2e} W/m2");
-    draw_text(&mut img, GAP, bar_top + 18, &low);
-    draw_text(
-        &mut img,
-        WIDTH - GAP - text_width(&high),
-        bar_top + 18,
-        &high,
-    );
-    img
-}
-
-/// 3x5 glyphs for the characters the colour bar's labels use (rows top-down, 3 bits each).
-fn glyph(c: char) -> [u8; 5] {
-    match c {
-        '0' => [7, 5, 5, 5, 7],
-        '1' => [2, 6, 2, 2, 7],
-        '2' => [7, 1, 7, 4, 7],
-        '3' => [7, 1, 7, 1, 7],
-        '4' => [5, 5, 7, 1, 1],
-        '5' => [7, 4, 7, 1, 7],
-        '6' => [7, 4, 7, 5, 7],
-        '7' => [7, 1, 1, 1, 1],
-        '8' => [7, 5, 7, 5, 7],
-        '9' => [7, 5, 7, 1, 7],
-        '.' => [0, 0, 0, 0, 2],
-        '-' => [0, 0, 7, 0, 0],
-        '+' => [0, 2, 7, 2, 0],
-        'e' => [0, 7, 7, 4, 7],
-        'W' => [5, 5, 5, 7, 5],
-        '/' => [1, 1, 2, 4, 4],
-        'm' => [0, 0, 7, 7, 5],
-        _ => [0; 5],
-    }
-}
-
-const SCALE: u32 = 3;
-
-fn text_width(s: &str) -> u32 {
-    s.chars().count() as u32 * 4 * SCALE
-}
-
-fn draw_text(img: &mut image::RgbImage, x: u32, y: u32, s: &str) {
-    for (k, c) in s.chars().enumerate() {
-        for (row, bits) in glyph(c).iter().enumerate() {
-            for col in 0..3 {
-                if bits >> (2 - col) & 1 == 1 {
-                    for dy in 0..SCALE {
-                        for dx in 0..SCALE {
-                            let (px, py) = (
-                                x + (k as u32 * 4 + col) * SCALE + dx,
-                                y + row as u32 * SCALE + dy,
-                            );
-                            if px < img.width() && py < img.height() {
-                                img.put_pixel(px, py, image::Rgb([230, 230, 230]));
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
+    with_colour_bar(
+        &img,
+        &format!("{:.2e}", peak * 10f32.powf(-DECADES)),
+        &format!("{peak:.2e} W/m2"),
+    )
 }

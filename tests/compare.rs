@@ -1,0 +1,176 @@
+//! `arvo compare` and `arvo sweep` end to end; the compare page in a real headless browser.
+
+mod common;
+
+use common::temp_dir;
+use std::path::Path;
+use std::process::Command;
+
+fn arvo(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_arvo"))
+        .args(args)
+        .output()
+        .expect("run arvo")
+}
+
+fn scene() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes/glass_ball.toml")
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Headless Chromium's DOM of `page` after its scripts ran, or None when no browser is installed.
+fn dump_dom(page: &Path, hash: &str, profile: &Path) -> Option<String> {
+    let chromium = ["chromium", "chromium-browser"].into_iter().find(|b| {
+        Command::new(b)
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    })?;
+    let url = format!("file://{}#{hash}", page.display());
+    let out = Command::new(chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--virtual-time-budget=3000",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .args(["--dump-dom", &url])
+        .output()
+        .expect("run chromium");
+    assert!(
+        out.status.success(),
+        "chromium failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Some(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+#[test]
+fn compare_writes_images_metrics_and_a_page_whose_wipe_slider_works() {
+    let dir = temp_dir("compare");
+    let out = dir.join("cmp");
+    let o = arvo(&[
+        "compare",
+        &scene(),
+        "--out",
+        out.to_str().unwrap(),
+        "--width",
+        "64",
+        "--reference-photons",
+        "2000000",
+        "--photons",
+        "100000",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "forward.exr",
+        "twopass.exr",
+        "reference.exr",
+        "forward.png",
+        "twopass.png",
+        "reference.png",
+        "diff_abs_forward.png",
+        "diff_abs_twopass.png",
+        "diff_rel_forward.png",
+        "diff_rel_twopass.png",
+        "metrics.json",
+        "index.html",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    for method in ["forward_only", "two_pass"] {
+        for key in ["rmse", "relmse", "mean_ratio", "pixels"] {
+            assert!(
+                m[method]["diffuse"][key].is_number(),
+                "{method}.diffuse.{key} in {m}"
+            );
+        }
+    }
+    // the caustic makes two-pass closer to the reference than forward-only
+    assert!(
+        m["two_pass"]["diffuse"]["rmse"].as_f64() < m["forward_only"]["diffuse"]["rmse"].as_f64()
+    );
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(
+        !html.contains("src=\"http") && !html.contains("src=\"/"),
+        "the page must be self-contained"
+    );
+    let page = out.join("index.html");
+    let Some(dom) = dump_dom(&page, "wipe=25", &dir.join("profile-a")) else {
+        eprintln!("skipped the browser check: no chromium installed (apt-get install chromium)");
+        return;
+    };
+    // all 9 images decoded, the slider's input event moved the wipe to 25 %
+    assert!(
+        dom.contains("data-loaded=\"9/9\""),
+        "images did not all load: {}",
+        &dom[..dom.len().min(400)]
+    );
+    assert!(dom.contains("inset(0% 75% 0% 0%)"), "wipe not at 25 %");
+    let dom = dump_dom(&page, "wipe=80&method=forward", &dir.join("profile-b")).unwrap();
+    assert!(dom.contains("inset(0% 20% 0% 0%)"), "wipe not at 80 %");
+    assert!(dom.contains(">80%<"));
+}
+
+#[test]
+fn sweep_writes_csv_json_and_charts() {
+    let dir = temp_dir("sweep");
+    let out = dir.join("sw");
+    let o = arvo(&[
+        "sweep",
+        &scene(),
+        "--out",
+        out.to_str().unwrap(),
+        "--width",
+        "48",
+        "--max-seconds",
+        "0.05",
+        "--reference-photons",
+        "500000",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let methods: std::collections::BTreeSet<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert!(
+        methods.contains("forward-only")
+            && methods.contains("light tracing")
+            && methods.contains("path tracing")
+    );
+    assert_eq!(
+        methods.iter().filter(|m| m.starts_with("two-pass")).count(),
+        3,
+        "three lightmap resolutions: {methods:?}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    assert!(json["runs"].as_array().unwrap().len() >= 6);
+    for f in [
+        "chart.svg",
+        "chart.png",
+        "chart_caustic.svg",
+        "chart_caustic.png",
+    ] {
+        assert!(out.join(f).metadata().unwrap().len() > 1000, "{f}");
+    }
+    assert!(
+        std::fs::read_to_string(out.join("chart.svg"))
+            .unwrap()
+            .contains("light tracing")
+    );
+}
