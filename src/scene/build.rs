@@ -6,6 +6,12 @@ use crate::accel::{Accel, NO_NORMALS, PrimInfo};
 use crate::error::{Error, Result};
 use crate::lightmap::Layout;
 type Checked<T> = std::result::Result<T, String>;
+
+/// Default lightmap texel size: the bounded geometry's diagonal over this.
+const DEFAULT_TEXELS_PER_DIAGONAL: f32 = 1500.0;
+
+/// Most texels a scene's lightmaps may have (about 40 bytes each while rendering).
+const MAX_TEXELS: usize = 6 << 20;
 use crate::geometry::{Cylinder, OrientedBox, Plane, Quad, Shape, Sphere};
 use glam::{Quat, Vec3A};
 use std::collections::BTreeMap;
@@ -213,16 +219,31 @@ impl<'a> Builder<'a> {
         let diagonal = bounds.map_or(1.0, |b| b.diagonal().length().max(1e-3));
         let texel_size = match file.lightmap.texel_size {
             Some(t) => check::positive("lightmap.texel_size", t)?,
-            None => diagonal / 800.0,
+            None => diagonal / DEFAULT_TEXELS_PER_DIAGONAL,
         };
         let centre = bounds.map_or(Vec3A::ZERO, |b| b.center());
         let materials = &self.materials;
-        let layout = Layout::build(
-            &mut self.prims,
-            |m| matches!(materials[m as usize], Material::Diffuse { .. }),
-            texel_size,
-            |plane| plane_region(plane, centre, 4.0 * diagonal),
-        );
+        let build = |prims: &mut [(Shape, PrimInfo)], size: f32| {
+            Layout::build(
+                prims,
+                |m| matches!(materials[m as usize], Material::Diffuse { .. }),
+                size,
+                |plane| plane_region(plane, centre, 4.0 * diagonal),
+            )
+        };
+        let mut layout = build(&mut self.prims, texel_size);
+        if layout.texels() > MAX_TEXELS {
+            // coarsen to the budget: texel count scales with 1 / size^2 (less where sides clamp)
+            let mut size = texel_size * (layout.texels() as f32 / MAX_TEXELS as f32).sqrt();
+            while layout.texels() > MAX_TEXELS {
+                layout = build(&mut self.prims, size);
+                size *= 1.25;
+            }
+            self.warnings.push(format!(
+                "lightmap.texel_size {texel_size:.4} m would need more than {MAX_TEXELS} texels: using {:.4} m",
+                layout.texel_size
+            ));
+        }
         let targets = specular_targets(&self.prims, materials);
         let hash = scene_hash(&self.prims, materials, &self.lights, &layout);
         Ok(Scene {

@@ -98,7 +98,7 @@ pub struct LightmapFile {
     pub photons: u64,
     /// Most specular bounces of a photon.
     pub max_depth: u32,
-    /// Texel edge length in metres (default: the scene's bounding-box diagonal / 800).
+    /// Texel edge length in metres (default: the scene's bounding-box diagonal / 1500).
     pub texel_size: Option<f32>,
 }
 
