@@ -66,6 +66,21 @@ pub struct SurfaceHit {
     pub slot: u32,
 }
 
+/// A ray's nearest hit, seen from the side the ray arrives on.
+#[derive(Clone, Copy, Debug)]
+pub struct Arrival {
+    /// Distance travelled.
+    pub t: f32,
+    /// The surface there.
+    pub sh: SurfaceHit,
+    /// True when the ray arrives against the geometric normal (from outside a closed shape).
+    pub front: bool,
+    /// Unit geometric normal facing the arrival side.
+    pub ng: Vec3A,
+    /// Unit shading normal facing the arrival side.
+    pub ns: Vec3A,
+}
+
 /// The acceleration structure and the primitives it indexes.
 pub struct Accel {
     bvh: Option<CwBvh>,
@@ -180,6 +195,26 @@ impl Accel {
         }
         self.bvh.as_ref().is_some_and(|bvh| {
             !bvh.ray_traverse_miss(*ray, |r, slot| self.shapes[slot].intersect(r, &shear))
+        })
+    }
+
+    /// The nearest hit of `ray` with its normals turned toward the side the ray comes from.
+    #[inline]
+    pub fn arrive(&self, ray: &Ray) -> Option<Arrival> {
+        let hit = self.intersect(ray)?;
+        let sh = self.surface(ray, &hit);
+        let front = ray.direction.dot(sh.ng) < 0.0;
+        let (ng, ns) = if front {
+            (sh.ng, sh.ns)
+        } else {
+            (-sh.ng, -sh.ns)
+        };
+        Some(Arrival {
+            t: hit.t,
+            sh,
+            front,
+            ng,
+            ns,
         })
     }
 

@@ -61,18 +61,11 @@ impl EyePass<'_> {
         k: u32,
     ) -> Vec3A {
         let scene = self.scene;
-        let Some(hit) = scene.accel.intersect(ray) else {
+        let Some(arrival) = scene.accel.arrive(ray) else {
             return Vec3A::ZERO;
         };
-        let sh = scene.accel.surface(ray, &hit);
+        let (sh, front, ng, ns) = (arrival.sh, arrival.front, arrival.ng, arrival.ns);
         let d = ray.direction;
-        let front = d.dot(sh.ng) < 0.0;
-        // normals facing the side the ray arrives from
-        let (ng, ns) = if front {
-            (sh.ng, sh.ns)
-        } else {
-            (-sh.ng, -sh.ns)
-        };
         let can_recurse = depth < scene.settings.max_depth;
         let threshold = scene.settings.threshold;
         match scene.materials[sh.info.material as usize] {
@@ -98,7 +91,7 @@ impl EyePass<'_> {
                 let att = if front {
                     Vec3A::ONE
                 } else {
-                    beer_lambert(absorption, hit.t)
+                    beer_lambert(absorption, arrival.t)
                 };
                 if !can_recurse {
                     return Vec3A::ZERO;

@@ -440,17 +440,11 @@ impl PhotonTracer<'_> {
         let emitted_max = *n.iter().max().unwrap_or(&0) as f64;
         let scene = self.scene;
         for bounce in 0..scene.light.max_depth {
-            let Some(hit) = scene.accel.intersect(&ray) else {
+            let Some(arrival) = scene.accel.arrive(&ray) else {
                 return Ledger::book(&mut ledger.escaped, n);
             };
-            let sh = scene.accel.surface(&ray, &hit);
+            let (sh, front, ng, ns) = (arrival.sh, arrival.front, arrival.ng, arrival.ns);
             let d = ray.direction;
-            let front = d.dot(sh.ng) < 0.0;
-            let (ng, ns) = if front {
-                (sh.ng, sh.ns)
-            } else {
-                (-sh.ng, -sh.ns)
-            };
             let material = &scene.materials[sh.info.material as usize];
             let dir = match material {
                 Material::Emitter { .. } => return Ledger::book(&mut ledger.absorbed, n),
@@ -460,7 +454,8 @@ impl PhotonTracer<'_> {
                 Material::Diffuse { .. } => return self.deposit(&sh, n, ledger),
                 _ => {
                     let u = rng.random::<f32>();
-                    let Some(b) = specular(material, d, ng, ns, front, hit.t, u, Transport::Flux)
+                    let Some(b) =
+                        specular(material, d, ng, ns, front, arrival.t, u, Transport::Flux)
                     else {
                         return;
                     };

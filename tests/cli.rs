@@ -74,6 +74,8 @@ fn same_scene_and_seed_give_a_bit_identical_exr_on_1_and_2_threads() {
             "96",
             "--spp",
             "4",
+            "--photons",
+            "300000",
             "--quiet",
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -196,17 +196,11 @@ impl LightTracer<'_> {
         let start = beta.max_element();
         let mut diffuse_vertices = 0;
         for bounce in 0..MAX_BOUNCES {
-            let Some(hit) = scene.accel.intersect(&ray) else {
+            let Some(arrival) = scene.accel.arrive(&ray) else {
                 return;
             };
-            let sh = scene.accel.surface(&ray, &hit);
+            let (sh, front, ng, ns) = (arrival.sh, arrival.front, arrival.ng, arrival.ns);
             let d = ray.direction;
-            let front = d.dot(sh.ng) < 0.0;
-            let (ng, ns) = if front {
-                (sh.ng, sh.ns)
-            } else {
-                (-sh.ng, -sh.ns)
-            };
             let material = &scene.materials[sh.info.material as usize];
             let dir = match *material {
                 Material::Emitter { .. } => return,
@@ -225,7 +219,7 @@ impl LightTracer<'_> {
                     ng,
                     ns,
                     front,
-                    hit.t,
+                    arrival.t,
                     rng.random(),
                     Transport::Flux,
                 ) {

@@ -39,17 +39,11 @@ fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler) -> Vec3A {
     let mut beta = Vec3A::ONE;
     let mut after_specular = true; // emission seen directly or through specular bounces counts
     for bounce in 0..MAX_BOUNCES {
-        let Some(hit) = scene.accel.intersect(&ray) else {
+        let Some(arrival) = scene.accel.arrive(&ray) else {
             break;
         };
-        let sh = scene.accel.surface(&ray, &hit);
+        let (sh, front, ng, ns) = (arrival.sh, arrival.front, arrival.ng, arrival.ns);
         let d = ray.direction;
-        let front = d.dot(sh.ng) < 0.0;
-        let (ng, ns) = if front {
-            (sh.ng, sh.ns)
-        } else {
-            (-sh.ng, -sh.ns)
-        };
         let material = &scene.materials[sh.info.material as usize];
         let dir = match *material {
             Material::Emitter { light } => {
@@ -73,7 +67,7 @@ fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler) -> Vec3A {
                 ng,
                 ns,
                 front,
-                hit.t,
+                arrival.t,
                 sampler.get_1d(),
                 Transport::Radiance,
             ) {
