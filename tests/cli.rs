@@ -546,3 +546,59 @@ fn two_pass_is_the_default_and_forward_only_lacks_the_caustic() {
         .count();
     assert_eq!(darker, 0, "the lightmap only adds light");
 }
+
+#[test]
+fn diff_prints_the_metrics_as_json_and_refuses_mismatched_sizes() {
+    let dir = temp_dir("diff");
+    let scene = scenes().join("glass_ball.toml");
+    let (a, b, small) = (dir.join("a.exr"), dir.join("b.exr"), dir.join("small.exr"));
+    for (out, seed, width) in [(&a, "1", "48"), (&b, "2", "48"), (&small, "1", "32")] {
+        let o = arvo(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            width,
+            "--spp",
+            "1",
+            "--seed",
+            seed,
+            "--forward-only",
+            "--quiet",
+            "--aov",
+            dir.join("aov").to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let mask = dir.join("aov/mask_diffuse.png");
+    let o = arvo(&["diff", a.to_str().unwrap(), b.to_str().unwrap()]);
+    let all: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        all["rmse"].as_f64().unwrap() > 0.0
+            && (all["mean_ratio"].as_f64().unwrap() - 1.0).abs() < 0.05
+    );
+    assert_eq!(all["pixels"], 48 * 36);
+    let o = arvo(&["diff", a.to_str().unwrap(), a.to_str().unwrap()]);
+    let same: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        (
+            same["rmse"].as_f64(),
+            same["relmse"].as_f64(),
+            same["mean_ratio"].as_f64()
+        ),
+        (Some(0.0), Some(0.0), Some(1.0))
+    );
+    // the 32-pixel render wrote the last mask: it does not fit the 48-pixel images
+    let o = arvo(&[
+        "diff",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--mask",
+        mask.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = arvo(&["diff", a.to_str().unwrap(), small.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("48x36"));
+}

@@ -274,3 +274,76 @@ fn hard_optical_configurations_finish_without_nan() {
     );
     stable("grazing receiver", &grazing, 50_000);
 }
+
+#[test]
+fn references_are_deterministic_at_any_thread_count() {
+    let s = scene(BALL);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            (
+                light_trace(&s, 300_000, 21, u32::MAX, &|| {}),
+                path_trace(&s, 4, 22, &|| {}),
+            )
+        })
+    };
+    let bits = |img: &Image| {
+        img.pixels
+            .iter()
+            .flat_map(|p| p.to_array().map(f32::to_bits))
+            .collect::<Vec<u32>>()
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(
+        bits(&a.0),
+        bits(&b.0),
+        "light tracing differs between 1 and 2 threads"
+    );
+    assert_eq!(
+        bits(&a.1),
+        bits(&b.1),
+        "path tracing differs between 1 and 2 threads"
+    );
+    assert!(a.0.pixels.iter().any(|p| p.x > 0.0));
+}
+
+#[test]
+fn aov_buffers_describe_the_primary_hits() {
+    let s = scene(BALL);
+    let aov = arvo::aov::render(&s);
+    let n = (s.settings.width * s.settings.height) as usize;
+    assert_eq!(aov.kind.len(), n);
+    let count = |k| aov.kind.iter().filter(|&&x| x == k).count();
+    use arvo::aov::HitKind::*;
+    assert!(
+        count(Diffuse) > n / 3 && count(Specular) > n / 20 && count(None) > 0 && count(Mixed) > 0,
+        "{} {} {} {}",
+        count(Diffuse),
+        count(Specular),
+        count(None),
+        count(Mixed)
+    );
+    for i in 0..n {
+        match aov.kind[i] {
+            Diffuse => {
+                assert_eq!(aov.object[i], 0.0, "only the floor is diffuse");
+                assert!((aov.albedo.pixels[i] - glam::Vec3A::splat(0.8)).length() < 1e-6);
+                assert!(
+                    (aov.normal.pixels[i].length() - 1.0).abs() < 1e-4
+                        && aov.depth.pixels[i].x > 0.0
+                );
+            }
+            Specular => assert_eq!(aov.object[i], 1.0),
+            None => assert_eq!(aov.object[i], -1.0),
+            Mixed => {}
+        }
+    }
+    let dir = common::temp_dir("aov");
+    arvo::aov::write(&aov, &dir).unwrap();
+    let (w, h, mask) = arvo::aov::read_mask(&dir.join("mask_diffuse.png")).unwrap();
+    assert_eq!((w, h), (s.settings.width, s.settings.height));
+    assert_eq!(mask.iter().filter(|&&m| m).count(), count(Diffuse));
+}
