@@ -76,7 +76,7 @@ impl EyePass<'_> {
                 albedo
                     * FRAC_1_PI
                     * (direct_light::irradiance(scene, sh.p, ng, ns, |i| sampler.get_2d(k, 1 + i))
-                        + self.caustic(&sh))
+                        + self.caustic(&sh, front))
             }
             Material::Mirror { reflectance } => {
                 let w = weight * reflectance;
@@ -122,12 +122,12 @@ impl EyePass<'_> {
 
     /// Irradiance the light pass left at a diffuse point (zero when forward-only).
     #[inline]
-    fn caustic(&self, sh: &SurfaceHit) -> Vec3A {
+    fn caustic(&self, sh: &SurfaceHit, front: bool) -> Vec3A {
         let Some(e) = self.lightmap else {
             return Vec3A::ZERO;
         };
         let layout = &self.scene.layout;
-        match layout.coords(self.scene.accel.shape(sh.slot), &sh.info, sh.p) {
+        match layout.coords(self.scene.accel.shape(sh.slot), &sh.info, sh.p, front) {
             Some((patch, u, v)) => layout.filtered(e, patch, sh.info.local, u, v),
             None => Vec3A::ZERO,
         }

@@ -451,7 +451,7 @@ impl PhotonTracer<'_> {
                 Material::Diffuse { .. } if bounce == 0 => {
                     return Ledger::book(&mut ledger.dropped, n);
                 }
-                Material::Diffuse { .. } => return self.deposit(&sh, n, ledger),
+                Material::Diffuse { .. } => return self.deposit(&sh, front, n, ledger),
                 _ => {
                     let u = rng.random::<f32>();
                     let Some(b) =
@@ -490,10 +490,10 @@ impl PhotonTracer<'_> {
         Ledger::book(&mut ledger.capped, n);
     }
 
-    fn deposit(&self, sh: &SurfaceHit, n: [u64; 3], ledger: &mut Ledger) {
+    fn deposit(&self, sh: &SurfaceHit, front: bool, n: [u64; 3], ledger: &mut Ledger) {
         let layout = &self.scene.layout;
         let shape = self.scene.accel.shape(sh.slot);
-        let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.p) else {
+        let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.p, front) else {
             return Ledger::book(&mut ledger.escaped, n);
         };
         let t = layout.texel(patch, sh.info.local, u, v);

@@ -406,10 +406,15 @@ fn light_shards_merge_to_the_single_run_and_inspect_reads_them() {
     let patches = doc["patches"].as_array().unwrap();
     assert_eq!(
         patches.len(),
-        1,
-        "one diffuse surface, the floor quad: {patches:?}"
+        2,
+        "one diffuse surface, the floor quad, two sides: {patches:?}"
     );
-    assert_eq!(patches[0]["surface"], "shapes[0] quad");
+    assert_eq!(patches[0]["surface"], "shapes[0] quad, front");
+    assert_eq!(patches[1]["surface"], "shapes[0] quad, back");
+    assert_eq!(
+        patches[1]["photons"], 0,
+        "nothing lights the floor from below"
+    );
     assert!(dir.join("pngs/atlas.png").exists() && dir.join("pngs/patch_00000.png").exists());
     let o = arvo(&["inspect", merged.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("shapes[0] quad"));

@@ -43,18 +43,19 @@ fn texel_mean(x0: f32, z0: f32, dx: f32, dz: f32, f: impl Fn(f32, f32) -> f32) -
     sum / (k * k) as f32
 }
 
-/// Compares a floor lightmap texel by texel against an analytic irradiance `want(x, z)` on the
-/// floor quad [-1, 1]^2 (y = 0, edge_u along +x from x = -1, edge_v along -z from z = +1),
+/// Compares lightmap patch `patch` texel by texel against an analytic irradiance `want(x, z)`
+/// on the receiver quad [-1, 1]^2 (edge_u along +x from x = -1, edge_v along -z from z = +1),
 /// over texels with `inside(x, z)` at all four corners: every texel within 5 sigma of its
 /// photon noise, and the mean squared z-score near 1 (the noise model is right).
 fn check_floor(
     s: &Scene,
     lm: &Lightmap,
+    patch: usize,
     want: impl Fn(f32, f32) -> f32,
     inside: impl Fn(f32, f32) -> bool,
 ) -> usize {
     let e = lm.irradiance(&s.layout.areas);
-    let (first, w, h) = grid(s, 0);
+    let (first, w, h) = grid(s, patch);
     let (dx, dz) = (2.0 / w as f32, 2.0 / h as f32);
     let (mut n, mut z2) = (0, 0.0);
     for j in 0..h {
@@ -129,7 +130,9 @@ fn index_one_sphere_passes_point_light_irradiance_through_texel_by_texel() {
     let want = |x: f32, z: f32| 3.0 * 2.0 / (x * x + z * z + 4.0).powf(1.5);
     // the cone toward the sphere: half-angle 30 degrees, a disc of radius 2 tan 30 on the floor
     let r_max = 2.0 * 30f32.to_radians().tan();
-    let n = check_floor(&s, &lm, want, |x, z| (x * x + z * z).sqrt() < r_max * 0.999);
+    let n = check_floor(&s, &lm, 0, want, |x, z| {
+        (x * x + z * z).sqrt() < r_max * 0.999
+    });
     assert!(n > 200, "only {n} texels compared");
 }
 
@@ -170,7 +173,14 @@ intensity = [5.0, 5.0, 5.0]
     let s = scene(text);
     let (lm, ledger) = shoot(&s, 1 << 22, 2, (0, 1));
     let want = |x: f32, z: f32| 0.8 * 5.0 * 3.0 / (x * x + z * z + 9.0).powf(1.5);
-    let n = check_floor(&s, &lm, want, |_, _| true);
+    // the receiver's normal (edge_u x edge_v) points up, away from the mirror: its back side
+    let n = check_floor(&s, &lm, 1, want, |_, _| true);
+    assert!(
+        lm.counts[grid(&s, 0).0..grid(&s, 1).0]
+            .iter()
+            .all(|&c| c == 0),
+        "no light on the receiver's top"
+    );
     assert_eq!(n, 400);
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);

@@ -1,7 +1,8 @@
 //! Patches: the 2D parameterisation of every diffuse surface into texels of known world-space
 //! area. Quads, box faces, cylinders and plane regions are uniform (u, v) grids; spheres are
 //! cube maps (no degenerate texels at the poles); meshes split each triangle into n^2 equal
-//! sub-triangles.
+//! sub-triangles. Every surface has a front and a back set of patches (the back after the
+//! front), so light on one side never shows on the other.
 
 use crate::accel::PrimInfo;
 use crate::geometry::{Quad, Shape};
@@ -202,12 +203,30 @@ impl Layout {
                     });
                 }
             }
+            layout.add_back_sides(base as usize);
             for p in &mut prims[i..end] {
                 p.1.patch = base;
             }
             i = end;
         }
         layout
+    }
+
+    /// Copies the patches from `base` on as the surface's back sides: light landing on one side
+    /// of a surface is not seen on the other.
+    fn add_back_sides(&mut self, base: usize) {
+        for j in base..self.patches.len() {
+            let front = self.patches[j].clone();
+            let first = self.areas.len();
+            self.areas
+                .extend_from_within(front.first..front.first + front.mapping.texels());
+            self.patches.push(Patch {
+                surface: format!("{}, back", front.surface),
+                first,
+                ..front
+            });
+            self.patches[j].surface += ", front";
+        }
     }
 
     fn push_grid(&mut self, surface: String, w: u32, h: u32, area: f32, region: Option<Quad>) {
@@ -228,9 +247,16 @@ impl Layout {
     }
 
     /// The patch and (u, v) coordinates of point `p` on `shape` (barycentrics (b1, b2) for mesh
-    /// triangles), or None if it has no patch there.
+    /// triangles), on its `front` side (the one its geometric normal faces: the outside of closed
+    /// shapes) or back, or None if it has no patch there.
     #[inline]
-    pub fn coords(&self, shape: &Shape, info: &PrimInfo, p: Vec3A) -> Option<(usize, f32, f32)> {
+    pub fn coords(
+        &self,
+        shape: &Shape,
+        info: &PrimInfo,
+        p: Vec3A,
+        front: bool,
+    ) -> Option<(usize, f32, f32)> {
         if info.patch == NO_PATCH {
             return None;
         }
@@ -274,7 +300,11 @@ impl Layout {
                 (0, b1, b2)
             }
         };
-        Some((base + offset, u, v))
+        let sides = match shape {
+            Shape::Sphere(_) | Shape::Box(_) => 6,
+            _ => 1,
+        };
+        Some((base + offset + if front { 0 } else { sides }, u, v))
     }
 
     /// The texel holding (u, v) of patch `patch` (`local`: the triangle within a mesh patch).
