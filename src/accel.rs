@@ -139,6 +139,11 @@ impl Accel {
         self.shapes.is_empty()
     }
 
+    /// True when the scene has infinite planes (which `bounds` leaves out).
+    pub fn has_unbounded(&self) -> bool {
+        self.bounded < self.shapes.len()
+    }
+
     /// Bounds of every bounded primitive (planes excluded).
     pub fn bounds(&self) -> Option<Aabb> {
         self.bvh.as_ref().map(|b| b.total_aabb)

@@ -34,7 +34,7 @@ pub struct Aov {
     /// Object id of the centre ray's hit (-1: none), as in the scene file's order: shapes,
     /// then lights.
     pub object: Vec<f32>,
-    /// Diffuse albedo (zero elsewhere), unit shading normal and hit distance of the centre ray.
+    /// Diffuse albedo of the centre ray's hit (zero elsewhere).
     pub albedo: Image,
     /// Shading normal facing the camera.
     pub normal: Image,

@@ -97,8 +97,13 @@ impl EyePass<'_> {
                     return Vec3A::ZERO;
                 }
                 let eta = if front { ior } else { 1.0 / ior }; // n_transmitted / n_incident
-                let cos_i = (-d.dot(ns)).max(0.0);
-                let f = fresnel_dielectric(cos_i, eta);
+                // a refraction the shading normal bends below the surface reflects instead, as TIR
+                let t = refract(d, ns, eta).filter(|t| t.dot(ng) < 0.0);
+                let f = if t.is_some() {
+                    fresnel_dielectric((-d.dot(ns)).max(0.0), eta)
+                } else {
+                    1.0
+                };
                 let mut l = Vec3A::ZERO;
                 let wr = weight * att * f;
                 if wr.max_element() >= threshold {
@@ -108,10 +113,7 @@ impl EyePass<'_> {
                 // radiance crossing an interface scales by (n_incident / n_transmitted)^2
                 let tscale = (1.0 - f) / (eta * eta);
                 let wt = weight * att * tscale;
-                if f < 1.0
-                    && wt.max_element() >= threshold
-                    && let Some(t) = refract(d, ns, eta).filter(|t| t.dot(ng) < 0.0)
-                {
+                if let Some(t) = t.filter(|_| wt.max_element() >= threshold) {
                     let r = spawn(sh.p, -ng, t);
                     l += tscale * self.radiance(&r, depth + 1, wt, sampler, k);
                 }

@@ -2,6 +2,7 @@
 //! sRGB), always through a temporary file renamed into place.
 
 use crate::error::{Error, Result};
+use exr::prelude::{ReadChannels, ReadLayers};
 use glam::Vec3A;
 use std::path::{Path, PathBuf};
 
@@ -116,18 +117,24 @@ pub fn write(image: &Image, path: &Path, exposure: f32) -> Result<()> {
     })
 }
 
-/// Reads an RGB(A) EXR into an image (alpha ignored).
+/// Reads an RGB(A) EXR into an image (alpha ignored); decoded on this thread, so a decoder
+/// failure is an error, not an abort.
 pub fn read_exr(path: &Path) -> Result<Image> {
-    use exr::prelude::read_first_rgba_layer_from_file;
-    let img = read_first_rgba_layer_from_file(
-        path,
-        |res, _| Image::new(res.width() as u32, res.height() as u32),
-        |img: &mut Image, pos, (r, g, b, _a): (f32, f32, f32, f32)| {
-            let w = img.width as usize;
-            img.pixels[pos.y() * w + pos.x()] = Vec3A::new(r, g, b);
-        },
-    )
-    .map_err(|e| Error::input(path, format!("cannot read EXR: {e}")))?;
+    let img = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .rgba_channels(
+            |res, _| Image::new(res.width() as u32, res.height() as u32),
+            |img: &mut Image, pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                let w = img.width as usize;
+                img.pixels[pos.y() * w + pos.x()] = Vec3A::new(r, g, b);
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .non_parallel()
+        .from_file(path)
+        .map_err(|e| Error::input(path, format!("cannot read EXR: {e}")))?;
     Ok(img.layer_data.channel_data.pixels)
 }
 

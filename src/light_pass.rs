@@ -218,7 +218,7 @@ impl<'a> Emission<'a> {
 
     /// A photon: ray and flux in quanta, or None when it carries nothing.
     fn sample(&self, rng: &mut SmallRng) -> Option<(Ray, [u64; 3])> {
-        if self.targets.is_empty() {
+        if self.targets.is_empty() || self.cdf.is_empty() {
             return None;
         }
         let u: f64 = rng.random();

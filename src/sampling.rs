@@ -22,30 +22,51 @@ pub fn stream(seed: u64, index: u64) -> SmallRng {
 }
 
 /// Stratified 2D samples for the `n` samples of one pixel: with `n` a perfect square each
-/// dimension pair takes one jittered cell of an sqrt(n) x sqrt(n) grid per sample, cells shuffled
-/// differently per dimension pair; otherwise plain uniform random points.
+/// dimension pair takes one jittered cell of an sqrt(n) x sqrt(n) grid per sample. Dimension 0
+/// (the film position) visits the cells in order; each further pair (a light) visits them in its
+/// own random affine order `k -> a k + c mod n` (a coprime with n), drawn per pixel, so light
+/// samples are stratified but not correlated with the film position or with each other. Pairs
+/// past `STRATIFIED_DIMS`, and counts that are not squares, get plain uniform random points.
 pub struct PixelSampler {
     rng: SmallRng,
     n: u32,
     side: u32,
-    offsets: [u32; 4],
+    orders: [(u64, u64); STRATIFIED_DIMS],
 }
 
-/// A prime that is coprime with any sample count arvo accepts: `k -> k * P + c mod n` is a
-/// permutation of the strata.
-const STRATUM_PRIME: u64 = 2_654_435_761;
+/// Dimension pairs that are stratified (the film position and the first 7 lights).
+pub const STRATIFIED_DIMS: usize = 8;
+
+fn gcd(mut a: u64, mut b: u64) -> u64 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
+}
 
 impl PixelSampler {
     /// A sampler for the `n` samples of the pixel whose stream is `rng`.
     pub fn new(mut rng: SmallRng, n: u32) -> Self {
         let side = (n as f64).sqrt().round() as u32;
         let side = if side * side == n { side } else { 0 };
-        let offsets = std::array::from_fn(|_| rng.random_range(0..n.max(1)));
+        let m = n.max(1) as u64;
+        let orders = std::array::from_fn(|dim| {
+            if dim == 0 || side == 0 {
+                return (1, 0);
+            }
+            let a = loop {
+                let a = rng.random_range(0..m) | 1;
+                if gcd(a, m) == 1 {
+                    break a;
+                }
+            };
+            (a, rng.random_range(0..m))
+        });
         PixelSampler {
             rng,
             n,
             side,
-            offsets,
+            orders,
         }
     }
 
@@ -53,14 +74,11 @@ impl PixelSampler {
     #[inline]
     pub fn get_2d(&mut self, k: u32, dim: usize) -> (f32, f32) {
         let (jx, jy): (f32, f32) = (self.rng.random(), self.rng.random());
-        if self.side == 0 {
+        if self.side == 0 || dim >= STRATIFIED_DIMS {
             return (jx, jy);
         }
-        let cell = if dim == 0 {
-            k
-        } else {
-            ((k as u64 * STRATUM_PRIME + self.offsets[dim % 4] as u64) % self.n as u64) as u32
-        };
+        let (a, c) = self.orders[dim];
+        let cell = ((a * k as u64 + c) % self.n as u64) as u32;
         let s = self.side as f32;
         (
             ((cell % self.side) as f32 + jx) / s,

@@ -426,3 +426,24 @@ fn two_pass_fills_the_shadow_of_a_pass_through_sphere_with_the_direct_light() {
         ratios.len()
     );
 }
+
+#[test]
+fn specular_planes_and_lightless_scenes() {
+    // a mirror plane (a wall beside the floor) is a target: its reflection lands on the floor
+    let text = PASS_THROUGH
+        .replace("type = \"sphere\"\nmaterial = \"air_glass\"\ncenter = [0.0, 1.0, 0.0]\nradius = 0.5", "type = \"plane\"\nmaterial = \"silver\"\npoint = [2.0, 0.0, 0.0]\nnormal = [-1.0, 0.0, 0.0]")
+        .replace("[materials.air_glass]\ntype = \"dielectric\"\nior = 1.0", "[materials.silver]\ntype = \"mirror\"");
+    let s = scene(&text);
+    assert_eq!(s.targets.len(), 1);
+    let (lm, ledger) = shoot(&s, 100_000, 13, (0, 1));
+    assert!(ledger.deposited.iter().sum::<u128>() > 0 && lm.counts.iter().any(|&c| c > 0));
+    // without lights the light pass shoots nothing and panics on nothing
+    let dark = scene(&PASS_THROUGH.replace(
+        "[[lights]]\ntype = \"point\"\nposition = [0.0, 2.0, 0.0]\nintensity = [3.0, 3.0, 3.0]",
+        "",
+    ));
+    assert!(dark.lights.is_empty());
+    let (lm, ledger) = shoot(&dark, 50_000, 14, (0, 1));
+    assert_eq!(ledger, Ledger::default());
+    assert!(lm.quanta.iter().all(|q| *q == [0; 3]));
+}

@@ -65,15 +65,27 @@ impl Lightmap {
         if other.quantum != self.quantum || other.quanta.len() != self.quanta.len() {
             return Err("lightmaps with different layouts or flux quanta".into());
         }
+        // all or nothing: nothing changes unless every sum fits
+        let photons = self
+            .photons
+            .checked_add(other.photons)
+            .ok_or("photon count overflows")?;
         let mut batches = self.batches.clone();
         batches.extend_from_slice(&other.batches);
-        self.batches = coalesce(batches)?;
-        self.photons += other.photons;
-        for (a, b) in self.quanta.iter_mut().zip(&other.quanta) {
-            for c in 0..3 {
-                a[c] = a[c].checked_add(b[c]).ok_or("flux sum overflows")?;
-            }
-        }
+        let batches = coalesce(batches)?;
+        let quanta = self
+            .quanta
+            .iter()
+            .zip(&other.quanta)
+            .map(|(a, b)| {
+                let mut sum = [0u64; 3];
+                for c in 0..3 {
+                    sum[c] = a[c].checked_add(b[c]).ok_or("flux sum overflows")?;
+                }
+                Ok(sum)
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        (self.photons, self.batches, self.quanta) = (photons, batches, quanta);
         for (a, b) in self.counts.iter_mut().zip(&other.counts) {
             *a = a.saturating_add(*b);
         }
@@ -101,4 +113,28 @@ pub fn coalesce(mut ranges: Vec<(u64, u64, u64)>) -> Result<Vec<(u64, u64, u64)>
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_merge_that_overflows_changes_nothing() {
+        let mut a = Lightmap::new(7, [1.0; 3], 2);
+        a.photons = u64::MAX - 1;
+        a.batches = vec![(1, 0, 4)];
+        a.quanta[0] = [5, 5, 5];
+        let mut b = a.clone();
+        b.batches = vec![(1, 4, 8)];
+        let before = a.clone();
+        assert!(a.merge(&b).unwrap_err().contains("overflows"));
+        assert_eq!(a, before);
+        b.photons = 1;
+        b.quanta[1] = [u64::MAX, 0, 0];
+        a.quanta[1] = [1, 0, 0];
+        let before = a.clone();
+        assert!(a.merge(&b).is_err());
+        assert_eq!(a, before);
+    }
 }

@@ -293,6 +293,7 @@ fn read_layers(path: &Path) -> exr::error::Result<LayeredImage> {
         .all_channels()
         .all_layers()
         .all_attributes()
+        .non_parallel() // a decoder panic on a worker thread would abort, not unwind
         .from_file(path)
 }
 

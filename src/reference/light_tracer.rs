@@ -35,10 +35,19 @@ pub fn light_trace(
 ) -> Image {
     let s = &scene.settings;
     let (w, h) = (s.width, s.height);
+    // the beam of a directional light covers the bounded geometry, and the lightmap regions
+    // of infinite planes (squares of side 4 x the diagonal) when there are any
     let world = match scene.accel.bounds() {
         Some(b) => Sphere {
             center: b.center(),
-            radius: 0.5 * b.diagonal().length() * 1.01 + 1e-3,
+            radius: b.diagonal().length()
+                * if scene.accel.has_unbounded() {
+                    2.0 * 2f32.sqrt()
+                } else {
+                    0.5
+                }
+                * 1.01
+                + 1e-3,
         },
         None => Sphere {
             center: Vec3A::ZERO,
@@ -205,13 +214,17 @@ impl LightTracer<'_> {
             let dir = match *material {
                 Material::Emitter { .. } => return,
                 Material::Diffuse { albedo } => {
-                    self.connect(sh.p, ng, ns, beta * albedo / PI, img);
+                    self.connect(sh.p, ng, ns, -d, beta * albedo / PI, img);
                     diffuse_vertices += 1;
                     if diffuse_vertices >= self.diffuse_depth {
                         return;
                     }
                     beta *= albedo;
-                    cosine_hemisphere(ns, (rng.random(), rng.random()))
+                    let dir = cosine_hemisphere(ns, (rng.random(), rng.random()));
+                    if dir.dot(ng) <= 0.0 {
+                        return; // below the geometric surface: the shading normal's blind spot
+                    }
+                    dir
                 }
                 _ => match specular(
                     material,
@@ -242,17 +255,20 @@ impl LightTracer<'_> {
         }
     }
 
-    /// Splats the radiance a diffuse vertex at `p` (reflecting `f = beta * albedo / pi`) sends
-    /// to the camera into its pixel.
-    fn connect(&self, p: Vec3A, ng: Vec3A, ns: Vec3A, f: Vec3A, img: &mut [[f64; 3]]) {
+    /// Splats the radiance a diffuse vertex at `p` (reflecting `f = beta * albedo / pi` of a
+    /// photon that arrived from direction `wi`) sends to the camera into its pixel. With shading
+    /// normals the photon's irradiance is taken by `ns` (as the eye pass does) and the pixel's
+    /// footprint by `ng`.
+    fn connect(&self, p: Vec3A, ng: Vec3A, ns: Vec3A, wi: Vec3A, f: Vec3A, img: &mut [[f64; 3]]) {
         let s = &self.scene.settings;
         let cam = &self.scene.camera;
         let Some((x, y, cos_cam, dist)) = cam.project(p, s.width, s.height) else {
             return;
         };
         let wc = (cam.position - p) / dist;
-        let cos_p = ns.dot(wc);
-        if cos_p <= 0.0 || ng.dot(wc) <= 0.0 {
+        let cos_p = ng.dot(wc);
+        let shading = ns.dot(wi).max(0.0) / ng.dot(wi).max(1e-6);
+        if cos_p <= 0.0 || shading == 0.0 {
             return;
         }
         if !crate::direct_light::visible(self.scene, offset_origin(p, ng), wc, dist * (1.0 - 1e-5))
@@ -261,7 +277,8 @@ impl LightTracer<'_> {
         }
         // pixel value = (1 / pixel area) * integral of L over the pixel's image-plane area:
         // dA_image = cos_p dA / (d^2 cos^3) for a plane at unit distance
-        let v = f * (cos_p / (dist * dist * self.pixel_area * cos_cam * cos_cam * cos_cam));
+        let v =
+            f * (shading * cos_p / (dist * dist * self.pixel_area * cos_cam * cos_cam * cos_cam));
         let px = &mut img[(y as u32 * s.width + x as u32) as usize];
         for c in 0..3 {
             px[c] += v[c] as f64;

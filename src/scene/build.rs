@@ -235,17 +235,29 @@ impl<'a> Builder<'a> {
         if layout.texels() > MAX_TEXELS {
             // coarsen to the budget: texel count scales with 1 / size^2 (less where sides clamp)
             let mut size = texel_size * (layout.texels() as f32 / MAX_TEXELS as f32).sqrt();
-            while layout.texels() > MAX_TEXELS {
+            for _ in 0..64 {
                 layout = build(&mut self.prims, size);
+                if layout.texels() <= MAX_TEXELS {
+                    break;
+                }
                 size *= 1.25;
+            }
+            if layout.texels() > MAX_TEXELS {
+                // every patch keeps at least one texel: too many diffuse triangles or shapes
+                return Err(format!(
+                    "the diffuse surfaces need {} lightmap texels even at their coarsest; at most {MAX_TEXELS} fit",
+                    layout.texels()
+                ));
             }
             self.warnings.push(format!(
                 "lightmap.texel_size {texel_size:.4} m would need more than {MAX_TEXELS} texels: using {:.4} m",
                 layout.texel_size
             ));
         }
-        let targets = specular_targets(&self.prims, materials);
-        let hash = scene_hash(&self.prims, materials, &self.lights, &layout);
+        let targets = specular_targets(&self.prims, materials, |plane| {
+            plane_region(plane, centre, 4.0 * diagonal)
+        });
+        let hash = scene_hash(&self.prims, materials, &self.lights, &layout, &light);
         Ok(Scene {
             camera,
             settings,
@@ -545,7 +557,12 @@ fn plane_region(plane: &Plane, centre: Vec3A, side: f32) -> Quad {
 }
 
 /// A bounding sphere for each object with a specular material (exact for spheres).
-fn specular_targets(prims: &[(Shape, PrimInfo)], materials: &[Material]) -> Vec<Sphere> {
+/// (Infinite planes are bounded by their lightmap region, `region`.)
+fn specular_targets(
+    prims: &[(Shape, PrimInfo)],
+    materials: &[Material],
+    region: impl Fn(&Plane) -> Quad,
+) -> Vec<Sphere> {
     let mut targets = Vec::new();
     let mut i = 0;
     while i < prims.len() {
@@ -557,6 +574,13 @@ fn specular_targets(prims: &[(Shape, PrimInfo)], materials: &[Material]) -> Vec<
         if materials[prims[i].1.material as usize].is_specular() {
             let target = match prims[i].0 {
                 Shape::Sphere(s) => Some(s),
+                Shape::Plane(p) => {
+                    let q = region(&p);
+                    Some(Sphere {
+                        center: q.origin + 0.5 * (q.edge_u + q.edge_v),
+                        radius: 0.5 * (q.edge_u + q.edge_v).length(),
+                    })
+                }
                 _ => prims[i..end]
                     .iter()
                     .filter_map(|p| p.0.aabb())
@@ -585,19 +609,25 @@ impl std::fmt::Write for Fnv {
     }
 }
 
-/// Hash of what a lightmap depends on: every primitive, material, light and the layout.
+/// Hash of what a lightmap depends on: every primitive, material, light, the layout and the
+/// photons' depth cap.
 fn scene_hash(
     prims: &[(Shape, PrimInfo)],
     materials: &[Material],
     lights: &[Light],
     layout: &Layout,
+    light: &LightSettings,
 ) -> u64 {
     use std::fmt::Write;
     let mut h = Fnv(0xcbf2_9ce4_8422_2325);
     for (shape, info) in prims {
         let _ = write!(h, "{shape:?}{}", info.material);
     }
-    let _ = write!(h, "{materials:?}{lights:?}{}", layout.texel_size);
+    let _ = write!(
+        h,
+        "{materials:?}{lights:?}{}{}",
+        layout.texel_size, light.max_depth
+    );
     for p in &layout.patches {
         let _ = write!(h, "{:?}", p.mapping);
     }
