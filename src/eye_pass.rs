@@ -7,7 +7,7 @@ use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
 use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
-use crate::sampling::{PixelSampler, stream};
+use crate::sampling::{FIRST_LIGHT_DIM, LENS_DIM, PixelSampler, stream};
 use crate::scene::{Material, Scene};
 use glam::Vec3A;
 use obvhs::ray::Ray;
@@ -41,10 +41,13 @@ impl EyePass<'_> {
         let mut sum = Vec3A::ZERO;
         for k in 0..s.spp {
             let (jx, jy) = sampler.get_2d(k, 0);
-            let ray = self
-                .scene
-                .camera
-                .ray(x as f32 + jx, y as f32 + jy, s.width, s.height);
+            let ray = self.scene.camera.ray_through_lens(
+                x as f32 + jx,
+                y as f32 + jy,
+                s.width,
+                s.height,
+                sampler.get_2d(k, LENS_DIM),
+            );
             let l = self.radiance(&ray, 0, Vec3A::ONE, &mut sampler, k);
             sum += l;
         }
@@ -75,8 +78,9 @@ impl EyePass<'_> {
             Material::Diffuse { albedo } => {
                 albedo
                     * FRAC_1_PI
-                    * (direct_light::irradiance(scene, sh.p, ng, ns, |i| sampler.get_2d(k, 1 + i))
-                        + self.caustic(&sh, front))
+                    * (direct_light::irradiance(scene, sh.p, ng, ns, |i| {
+                        sampler.get_2d(k, FIRST_LIGHT_DIM + i)
+                    }) + self.caustic(&sh, front))
             }
             Material::Mirror { reflectance } => {
                 let w = weight * reflectance;

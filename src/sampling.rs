@@ -34,8 +34,12 @@ pub struct PixelSampler {
     orders: [(u64, u64); STRATIFIED_DIMS],
 }
 
-/// Dimension pairs that are stratified (the film position and the first 7 lights).
+/// Dimension pairs that are stratified (film position, lens and the first 6 lights).
 pub const STRATIFIED_DIMS: usize = 8;
+/// The dimension pair of the lens sample.
+pub const LENS_DIM: usize = 1;
+/// The dimension pair of light 0's sample; light i uses `FIRST_LIGHT_DIM + i`.
+pub const FIRST_LIGHT_DIM: usize = 2;
 
 fn gcd(mut a: u64, mut b: u64) -> u64 {
     while b != 0 {
@@ -70,7 +74,8 @@ impl PixelSampler {
         }
     }
 
-    /// A point in [0, 1)^2 for sample `k` in dimension pair `dim` (0: pixel position; 1..: lights).
+    /// A point in [0, 1)^2 for sample `k` in dimension pair `dim` (0: film position, then
+    /// `LENS_DIM`, then the lights from `FIRST_LIGHT_DIM`).
     #[inline]
     pub fn get_2d(&mut self, k: u32, dim: usize) -> (f32, f32) {
         let (jx, jy): (f32, f32) = (self.rng.random(), self.rng.random());

@@ -214,7 +214,8 @@ impl LightTracer<'_> {
             let dir = match *material {
                 Material::Emitter { .. } => return,
                 Material::Diffuse { albedo } => {
-                    self.connect(sh.p, ng, ns, -d, beta * albedo / PI, img);
+                    let lens = (rng.random(), rng.random());
+                    self.connect(sh.p, ng, ns, -d, beta * albedo / PI, lens, img);
                     diffuse_vertices += 1;
                     if diffuse_vertices >= self.diffuse_depth {
                         return;
@@ -259,13 +260,26 @@ impl LightTracer<'_> {
     /// photon that arrived from direction `wi`) sends to the camera into its pixel. With shading
     /// normals the photon's irradiance is taken by `ns` (as the eye pass does) and the pixel's
     /// footprint by `ng`.
-    fn connect(&self, p: Vec3A, ng: Vec3A, ns: Vec3A, wi: Vec3A, f: Vec3A, img: &mut [[f64; 3]]) {
+    /// A thin lens is sampled at `lens` (uniform in area, whose pdf cancels the lens area in the
+    /// camera's importance).
+    #[allow(clippy::too_many_arguments)]
+    fn connect(
+        &self,
+        p: Vec3A,
+        ng: Vec3A,
+        ns: Vec3A,
+        wi: Vec3A,
+        f: Vec3A,
+        lens: (f32, f32),
+        img: &mut [[f64; 3]],
+    ) {
         let s = &self.scene.settings;
         let cam = &self.scene.camera;
-        let Some((x, y, cos_cam, dist)) = cam.project(p, s.width, s.height) else {
+        let eye = cam.lens_point(lens);
+        let Some((x, y, cos_cam, dist)) = cam.project(p, eye, s.width, s.height) else {
             return;
         };
-        let wc = (cam.position - p) / dist;
+        let wc = (eye - p) / dist;
         let cos_p = ng.dot(wc);
         let shading = ns.dot(wi).max(0.0) / ng.dot(wi).max(1e-6);
         if cos_p <= 0.0 || shading == 0.0 {

@@ -4,7 +4,7 @@ use super::{MAX_BOUNCES, ROULETTE_AFTER};
 use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
-use crate::sampling::{PixelSampler, cosine_hemisphere, stream};
+use crate::sampling::{LENS_DIM, PixelSampler, cosine_hemisphere, stream};
 use crate::scatter::{Transport, specular};
 use crate::scene::{Material, Scene};
 use glam::Vec3A;
@@ -24,9 +24,13 @@ pub fn path_trace(scene: &Scene, spp: u32, seed: u64, tile_done: &(dyn Fn() + Sy
             let (jx, jy) = sampler.get_2d(k, 0);
             sum += radiance(
                 scene,
-                scene
-                    .camera
-                    .ray(x as f32 + jx, y as f32 + jy, s.width, s.height),
+                scene.camera.ray_through_lens(
+                    x as f32 + jx,
+                    y as f32 + jy,
+                    s.width,
+                    s.height,
+                    sampler.get_2d(k, LENS_DIM),
+                ),
                 &mut sampler,
             );
         }

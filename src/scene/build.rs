@@ -501,11 +501,17 @@ impl<'a> Builder<'a> {
 }
 
 fn camera(c: &CameraFile) -> Checked<Camera> {
-    if c.model != "pinhole" {
-        return Err(format!(
-            "camera.model: expected \"pinhole\" (thin lens is not implemented yet), got {:?}",
-            c.model
-        ));
+    let thin_lens = match c.model.as_str() {
+        "pinhole" => false,
+        "thin_lens" => true,
+        other => {
+            return Err(format!(
+                "camera.model: expected \"pinhole\" or \"thin_lens\", got {other:?}"
+            ));
+        }
+    };
+    if !thin_lens && (c.aperture.is_some() || c.focus_distance.is_some()) {
+        return Err("camera.aperture and camera.focus_distance need model = \"thin_lens\"".into());
     }
     let position = check::finite("camera.position", c.position)?;
     let look_at = check::finite("camera.look_at", c.look_at)?;
@@ -519,8 +525,22 @@ fn camera(c: &CameraFile) -> Checked<Camera> {
     if (look_at - position).length_squared() == 0.0 {
         return Err("camera.look_at: must differ from camera.position".into());
     }
-    Camera::look_at(position, look_at, up, c.fov)
-        .ok_or_else(|| "camera.up: must not be parallel to the view direction".into())
+    let camera = Camera::look_at(position, look_at, up, c.fov)
+        .ok_or_else(|| "camera.up: must not be parallel to the view direction".to_string())?;
+    if !thin_lens {
+        return Ok(camera);
+    }
+    let aperture = c.aperture.unwrap_or(0.0);
+    if !(aperture.is_finite() && aperture >= 0.0) {
+        return Err(format!(
+            "camera.aperture: expected a lens radius >= 0 in metres, got {aperture}"
+        ));
+    }
+    let focus = match c.focus_distance {
+        Some(f) => check::positive("camera.focus_distance", f)?,
+        None => (look_at - position).dot(camera.forward),
+    };
+    Ok(camera.with_lens(aperture, focus))
 }
 
 fn material(path: &str, m: &MaterialFile) -> Checked<Material> {

@@ -1,12 +1,14 @@
-//! The camera: film coordinates to primary rays, by DESIGN.md's pixel grid.
+//! The camera: film coordinates to primary rays, by DESIGN.md's pixel grid; a pinhole, or a
+//! thin lens (depth of field) when its aperture is not zero.
 
 use glam::Vec3A;
 use obvhs::ray::Ray;
 
-/// A pinhole camera. `fov` is the full horizontal field of view across the film's width.
+/// A pinhole or thin-lens camera. `fov` is the full horizontal field of view across the film's
+/// width; a thin lens keeps the same framing of its focus plane.
 #[derive(Clone, Copy, Debug)]
 pub struct Camera {
-    /// Eye position (m).
+    /// Eye position (m): the pinhole, or the centre of the lens.
     pub position: Vec3A,
     /// Unit view direction.
     pub forward: Vec3A,
@@ -16,11 +18,33 @@ pub struct Camera {
     pub up: Vec3A,
     /// tan(fov / 2).
     pub tan_half_fov: f32,
+    /// Lens radius (m); 0 for a pinhole.
+    pub lens_radius: f32,
+    /// Distance (m) along the view axis of the plane in focus.
+    pub focus_distance: f32,
+}
+
+/// A point of the unit disc from a point of the unit square (Shirley–Chiu concentric map).
+#[inline]
+pub fn concentric_disc(u: (f32, f32)) -> (f32, f32) {
+    let (a, b) = (2.0 * u.0 - 1.0, 2.0 * u.1 - 1.0);
+    if a == 0.0 && b == 0.0 {
+        return (0.0, 0.0);
+    }
+    let (r, phi) = if a.abs() > b.abs() {
+        (a, std::f32::consts::FRAC_PI_4 * (b / a))
+    } else {
+        (
+            b,
+            std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (a / b),
+        )
+    };
+    (r * phi.cos(), r * phi.sin())
 }
 
 impl Camera {
-    /// A camera at `position` looking at `look_at`; None if the view direction is zero or
-    /// parallel to `up`, or the field of view is outside (0, 180) degrees.
+    /// A pinhole camera at `position` looking at `look_at`; None if the view direction is zero
+    /// or parallel to `up`, or the field of view is outside (0, 180) degrees.
     pub fn look_at(position: Vec3A, look_at: Vec3A, up: Vec3A, fov_degrees: f32) -> Option<Camera> {
         let forward = (look_at - position).try_normalize()?;
         let right = forward.cross(up).try_normalize()?;
@@ -31,36 +55,98 @@ impl Camera {
             right,
             up,
             tan_half_fov: (fov_degrees.to_radians() * 0.5).tan(),
+            lens_radius: 0.0,
+            focus_distance: 1.0,
         })
     }
 
-    /// The primary ray through film point `(x, y)` of a `width` x `height` film: x to the
-    /// right and y down from the top-left corner, pixel (i, j) covering [i, i+1] x [j, j+1].
+    /// The same camera with a thin lens of `radius` (m) focused at `focus_distance` (m).
+    pub fn with_lens(self, radius: f32, focus_distance: f32) -> Camera {
+        Camera {
+            lens_radius: radius,
+            focus_distance,
+            ..self
+        }
+    }
+
+    /// Unit-distance image-plane offset of film point `(x, y)` (right, up).
+    #[inline]
+    fn film(&self, x: f32, y: f32, width: u32, height: u32) -> (f32, f32) {
+        let (w, h) = (width as f32, height as f32);
+        (
+            (2.0 * x / w - 1.0) * self.tan_half_fov,
+            (1.0 - 2.0 * y / h) * self.tan_half_fov * (h / w),
+        )
+    }
+
+    /// The ray through film point `(x, y)` of a `width` x `height` film (x to the right, y down
+    /// from the top-left corner, pixel (i, j) covering [i, i+1] x [j, j+1]) and through the
+    /// centre of the lens.
     #[inline]
     pub fn ray(&self, x: f32, y: f32, width: u32, height: u32) -> Ray {
-        let (w, h) = (width as f32, height as f32);
-        let sx = (2.0 * x / w - 1.0) * self.tan_half_fov;
-        let sy = (1.0 - 2.0 * y / h) * self.tan_half_fov * (h / w);
-        let d = (self.forward + sx * self.right + sy * self.up).normalize();
-        Ray::new(self.position, d, 0.0, f32::INFINITY)
+        self.ray_through_lens(x, y, width, height, (0.5, 0.5))
     }
-}
 
-impl Camera {
-    /// Where world point `p` lands on a `width` x `height` film: (film x, film y, cosine of
-    /// its angle to the view axis, distance). None behind the camera or off the film.
+    /// The ray through film point `(x, y)` and the lens point that `lens` (a point of the unit
+    /// square) maps to; for a pinhole, the lens sample changes nothing.
     #[inline]
-    pub fn project(&self, p: Vec3A, width: u32, height: u32) -> Option<(f32, f32, f32, f32)> {
-        let d = p - self.position;
+    pub fn ray_through_lens(
+        &self,
+        x: f32,
+        y: f32,
+        width: u32,
+        height: u32,
+        lens: (f32, f32),
+    ) -> Ray {
+        let (sx, sy) = self.film(x, y, width, height);
+        let dir = self.forward + sx * self.right + sy * self.up;
+        if self.lens_radius <= 0.0 {
+            return Ray::new(self.position, dir.normalize(), 0.0, f32::INFINITY);
+        }
+        let (lx, ly) = concentric_disc(lens);
+        let origin = self.position + self.lens_radius * (lx * self.right + ly * self.up);
+        let focus = self.position + dir * self.focus_distance;
+        Ray::new(origin, (focus - origin).normalize(), 0.0, f32::INFINITY)
+    }
+
+    /// The lens point (m) that `lens` (a point of the unit square) maps to.
+    #[inline]
+    pub fn lens_point(&self, lens: (f32, f32)) -> Vec3A {
+        if self.lens_radius <= 0.0 {
+            return self.position;
+        }
+        let (lx, ly) = concentric_disc(lens);
+        self.position + self.lens_radius * (lx * self.right + ly * self.up)
+    }
+
+    /// Where world point `p`, seen from lens point `y` (`lens_point`), lands on a `width` x
+    /// `height` film: (film x, film y, cosine of the ray's angle to the view axis, distance from
+    /// `y`). None behind the lens or off the film.
+    #[inline]
+    pub fn project(
+        &self,
+        p: Vec3A,
+        y: Vec3A,
+        width: u32,
+        height: u32,
+    ) -> Option<(f32, f32, f32, f32)> {
+        let d = p - y;
         let z = d.dot(self.forward);
         if z <= 0.0 {
             return None;
         }
+        // the ray from y through p meets the focus plane at q; q's pinhole image is the pixel
+        let q = if self.lens_radius > 0.0 {
+            y + d * (self.focus_distance / z) - self.position
+        } else {
+            d / z
+        };
+        let qz = q.dot(self.forward);
         let (w, h) = (width as f32, height as f32);
-        let x = (d.dot(self.right) / z / self.tan_half_fov + 1.0) * 0.5 * w;
-        let y = (1.0 - d.dot(self.up) / z / (self.tan_half_fov * h / w)) * 0.5 * h;
+        let x = (q.dot(self.right) / qz / self.tan_half_fov + 1.0) * 0.5 * w;
+        let yy = (1.0 - q.dot(self.up) / qz / (self.tan_half_fov * h / w)) * 0.5 * h;
         let dist = d.length();
-        ((0.0..w).contains(&x) && (0.0..h).contains(&y)).then_some((x, y, z / dist, dist))
+        ((0.0..w).contains(&x) && (0.0..h).contains(&yy)).then_some((x, yy, z / dist, dist))
     }
 
     /// Area of one pixel on the image plane at unit distance (m^2 at 1 m).
@@ -86,10 +172,43 @@ mod tests {
         let centre = cam.ray(100.0, 50.0, 200, 100).direction;
         assert!((centre - Vec3A::NEG_Z).length() < 1e-6);
         assert!(Camera::look_at(Vec3A::ZERO, Vec3A::Y, Vec3A::Y, 40.0).is_none());
-        // project inverts ray
-        let r = cam.ray(37.25, 81.5, 200, 100);
-        let (x, y, cos, dist) = cam.project(r.origin + r.direction * 3.0, 200, 100).unwrap();
-        assert!((x - 37.25).abs() < 1e-3 && (y - 81.5).abs() < 1e-3 && (dist - 3.0).abs() < 1e-5);
-        assert!((cos - r.direction.dot(cam.forward)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn project_inverts_the_ray_for_pinhole_and_thin_lens() {
+        let pin = Camera::look_at(Vec3A::ZERO, Vec3A::NEG_Z, Vec3A::Y, 90.0).unwrap();
+        for cam in [pin, pin.with_lens(0.05, 2.0)] {
+            for lens in [(0.5, 0.5), (0.1, 0.8), (0.93, 0.2)] {
+                let r = cam.ray_through_lens(37.25, 81.5, 200, 100, lens);
+                assert!((r.origin - cam.lens_point(lens)).length() < 1e-6);
+                let (x, y, cos, dist) = cam
+                    .project(r.origin + r.direction * 3.0, r.origin, 200, 100)
+                    .unwrap();
+                assert!(
+                    (x - 37.25).abs() < 1e-3
+                        && (y - 81.5).abs() < 1e-3
+                        && (dist - 3.0).abs() < 1e-5,
+                    "{x} {y} {dist}"
+                );
+                assert!((cos - r.direction.dot(cam.forward)).abs() < 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn concentric_map_stays_in_the_disc_and_covers_it_evenly() {
+        let n = 64;
+        let mut inner = 0;
+        for i in 0..n {
+            for j in 0..n {
+                let (x, y) =
+                    concentric_disc(((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32));
+                let r2 = x * x + y * y;
+                assert!(r2 <= 1.0 + 1e-6);
+                inner += (r2 < 0.25) as usize;
+            }
+        }
+        // the disc of radius 1/2 holds a quarter of the area
+        assert!((inner as f32 / (n * n) as f32 - 0.25).abs() < 0.01);
     }
 }

@@ -116,7 +116,7 @@ impl Default for LightmapFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraFile {
-    /// Camera model: "pinhole" (the only one so far; "thin_lens" is planned).
+    /// Camera model: "pinhole" or "thin_lens".
     #[serde(default = "pinhole")]
     pub model: String,
     /// Eye position (m).
@@ -128,6 +128,11 @@ pub struct CameraFile {
     pub up: Triple,
     /// Full horizontal field of view in degrees, across the film's width.
     pub fov: f32,
+    /// Thin lens: lens radius in metres (0 gives a pinhole).
+    pub aperture: Option<f32>,
+    /// Thin lens: distance in metres of the plane in focus, along the view axis (default: the
+    /// distance to `look_at`).
+    pub focus_distance: Option<f32>,
 }
 
 fn pinhole() -> String {
