@@ -7,8 +7,9 @@ use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
 use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
-use crate::sampling::{FIRST_LIGHT_DIM, LENS_DIM, PixelSampler, stream};
+use crate::sampling::{FIRST_LIGHT_DIM, LENS_DIM, PixelSampler, WAVELENGTH_DIM, stream};
 use crate::scene::{Material, Scene};
+use crate::spectrum;
 use glam::Vec3A;
 use obvhs::ray::Ray;
 use std::f32::consts::FRAC_1_PI;
@@ -38,6 +39,7 @@ impl EyePass<'_> {
     fn pixel(&self, x: u32, y: u32) -> Vec3A {
         let s = &self.scene.settings;
         let mut sampler = PixelSampler::new(stream(s.seed, (y as u64) << 32 | x as u64), s.spp);
+        let spectral = self.scene.spectral;
         let mut sum = Vec3A::ZERO;
         for k in 0..s.spp {
             let (jx, jy) = sampler.get_2d(k, 0);
@@ -48,13 +50,15 @@ impl EyePass<'_> {
                 s.height,
                 sampler.get_2d(k, LENS_DIM),
             );
-            let l = self.radiance(&ray, 0, Vec3A::ONE, &mut sampler, k);
-            sum += l;
+            // with dispersion, each sample carries one wavelength, weighted back to RGB
+            let (lambda, w) = spectrum::sample(spectral, sampler.get_2d(k, WAVELENGTH_DIM).0);
+            sum += w * self.radiance(&ray, 0, w, &mut sampler, k, lambda);
         }
         sum / s.spp as f32
     }
 
-    /// Radiance arriving along `ray`; `weight` is this branch's factor on the pixel.
+    /// Radiance arriving along `ray` (at wavelength `lambda` nm, if the scene disperses);
+    /// `weight` is this branch's factor on the pixel.
     fn radiance(
         &self,
         ray: &Ray,
@@ -62,6 +66,7 @@ impl EyePass<'_> {
         weight: Vec3A,
         sampler: &mut PixelSampler,
         k: u32,
+        lambda: Option<f32>,
     ) -> Vec3A {
         let scene = self.scene;
         let Some(arrival) = scene.accel.arrive(ray) else {
@@ -88,9 +93,14 @@ impl EyePass<'_> {
                     return Vec3A::ZERO;
                 }
                 let r = spawn(sh.p, ng, reflect(d, ns));
-                reflectance * self.radiance(&r, depth + 1, w, sampler, k)
+                reflectance * self.radiance(&r, depth + 1, w, sampler, k, lambda)
             }
-            Material::Dielectric { ior, absorption } => {
+            Material::Dielectric {
+                ior,
+                absorption,
+                cauchy,
+            } => {
+                let ior = Material::ior_at(ior, cauchy, lambda);
                 // Beer–Lambert over the segment just travelled inside the medium
                 let att = if front {
                     Vec3A::ONE
@@ -112,14 +122,14 @@ impl EyePass<'_> {
                 let wr = weight * att * f;
                 if wr.max_element() >= threshold {
                     let r = spawn(sh.p, ng, reflect(d, ns));
-                    l += f * self.radiance(&r, depth + 1, wr, sampler, k);
+                    l += f * self.radiance(&r, depth + 1, wr, sampler, k, lambda);
                 }
                 // radiance crossing an interface scales by (n_incident / n_transmitted)^2
                 let tscale = (1.0 - f) / (eta * eta);
                 let wt = weight * att * tscale;
                 if let Some(t) = t.filter(|_| wt.max_element() >= threshold) {
                     let r = spawn(sh.p, -ng, t);
-                    l += tscale * self.radiance(&r, depth + 1, wt, sampler, k);
+                    l += tscale * self.radiance(&r, depth + 1, wt, sampler, k, lambda);
                 }
                 att * l
             }

@@ -19,6 +19,7 @@ pub mod reference; // unbiased references: light tracer, path tracer
 pub mod sampling; // deterministic streams, stratified samples, light sampling
 pub mod scatter; // stochastic specular scattering shared by the particle tracers
 pub mod scene; // scene files -> Scene
+pub mod spectrum; // wavelengths for dispersive glass: CIE 1931 to RGB, Cauchy / Abbe
 pub mod sweep; // accuracy against time for every method
 pub mod tiles; // images computed in parallel over tiles
 

@@ -164,6 +164,8 @@ struct Emission<'a> {
     quantum: [f64; 3],
     /// Bounding sphere of the bounded geometry: directional photons start outside it.
     world: Sphere,
+    /// Photons carry wavelengths (some glass disperses).
+    spectral: bool,
 }
 
 impl<'a> Emission<'a> {
@@ -213,11 +215,13 @@ impl<'a> Emission<'a> {
                 }
             }),
             world,
+            spectral: scene.spectral,
         }
     }
 
     /// A photon: ray and flux in quanta, or None when it carries nothing.
-    fn sample(&self, rng: &mut SmallRng) -> Option<(Ray, [u64; 3])> {
+    /// A photon: ray, flux in quanta and, in a dispersive scene, its wavelength (nm).
+    fn sample(&self, rng: &mut SmallRng) -> Option<(Ray, [u64; 3], Option<f32>)> {
         if self.targets.is_empty() || self.cdf.is_empty() {
             return None;
         }
@@ -232,9 +236,13 @@ impl<'a> Emission<'a> {
             return None;
         }
         let (ray, flux) = self.sample_light(&self.lights[l], rng)?;
-        let quanta: [u64; 3] =
-            std::array::from_fn(|c| (flux[c] / prob / self.quantum[c]).round().min(1e18) as u64);
-        (quanta != [0; 3]).then_some((ray, quanta))
+        let (lambda, w) = crate::spectrum::sample(self.spectral, rng.random());
+        let quanta: [u64; 3] = std::array::from_fn(|c| {
+            (flux[c] * w[c] as f64 / prob / self.quantum[c])
+                .round()
+                .min(1e18) as u64
+        });
+        (quanta != [0; 3]).then_some((ray, quanta, lambda))
     }
 
     /// Origin, direction and flux estimate (W per channel) of one photon from `light`.
@@ -433,7 +441,7 @@ fn scaled(n: [u64; 3], f: Vec3A) -> [u64; 3] {
 
 impl PhotonTracer<'_> {
     fn photon(&self, rng: &mut SmallRng, ledger: &mut Ledger) {
-        let Some((mut ray, mut n)) = self.emission.sample(rng) else {
+        let Some((mut ray, mut n, lambda)) = self.emission.sample(rng) else {
             return;
         };
         Ledger::book(&mut ledger.emitted, n);
@@ -443,7 +451,7 @@ impl PhotonTracer<'_> {
             let Some(arrival) = scene.accel.arrive(&ray) else {
                 return Ledger::book(&mut ledger.escaped, n);
             };
-            let (sh, front, ng, ns) = (arrival.sh, arrival.front, arrival.ng, arrival.ns);
+            let (sh, front, ng) = (arrival.sh, arrival.front, arrival.ng);
             let d = ray.direction;
             let material = &scene.materials[sh.info.material as usize];
             let dir = match material {
@@ -454,8 +462,7 @@ impl PhotonTracer<'_> {
                 Material::Diffuse { .. } => return self.deposit(&sh, front, n, ledger),
                 _ => {
                     let u = rng.random::<f32>();
-                    let Some(b) =
-                        specular(material, d, ng, ns, front, arrival.t, u, Transport::Flux)
+                    let Some(b) = specular(material, &arrival, d, u, lambda, Transport::Flux)
                     else {
                         return;
                     };

@@ -34,12 +34,14 @@ pub struct PixelSampler {
     orders: [(u64, u64); STRATIFIED_DIMS],
 }
 
-/// Dimension pairs that are stratified (film position, lens and the first 6 lights).
+/// Dimension pairs that are stratified (film position, lens, wavelength and the first 5 lights).
 pub const STRATIFIED_DIMS: usize = 8;
 /// The dimension pair of the lens sample.
 pub const LENS_DIM: usize = 1;
+/// The dimension pair whose first number picks the wavelength (scenes with dispersion).
+pub const WAVELENGTH_DIM: usize = 2;
 /// The dimension pair of light 0's sample; light i uses `FIRST_LIGHT_DIM + i`.
-pub const FIRST_LIGHT_DIM: usize = 2;
+pub const FIRST_LIGHT_DIM: usize = 3;
 
 fn gcd(mut a: u64, mut b: u64) -> u64 {
     while b != 0 {

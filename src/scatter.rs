@@ -2,6 +2,7 @@
 //! light tracer, path tracer): mirror reflection, Fresnel-weighted choice between dielectric
 //! reflection and refraction (total internal reflection included), Beer–Lambert absorption.
 
+use crate::accel::Arrival;
 use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
 use crate::scene::Material;
 use glam::Vec3A;
@@ -25,34 +26,37 @@ pub enum Transport {
     Flux,
 }
 
-/// Scatters a particle arriving along `d` at a specular surface: `ng`, `ns` face the incident
-/// side, `front` says it arrives from outside the object, `travelled` is the length of the
-/// segment just crossed (absorbed inside a dielectric when `!front`), `u` a uniform number for
-/// the Fresnel choice. None for materials that are not specular.
+/// Scatters a particle arriving along `d` at a specular surface `at` (its normals face the
+/// incident side; inside a dielectric the segment just crossed, `at.t`, absorbs); `u` is a
+/// uniform number for the Fresnel choice and `lambda` the wavelength (nm) the particle carries,
+/// if any. None for materials that are not specular.
 #[inline]
-#[allow(clippy::too_many_arguments)]
 pub fn specular(
     material: &Material,
+    at: &Arrival,
     d: Vec3A,
-    ng: Vec3A,
-    ns: Vec3A,
-    front: bool,
-    travelled: f32,
     u: f32,
+    lambda: Option<f32>,
     transport: Transport,
 ) -> Option<Bounce> {
+    let (ng, ns) = (at.ng, at.ns);
     match *material {
         Material::Mirror { reflectance } => Some(Bounce {
             dir: reflect(d, ns),
             weight: reflectance,
         }),
-        Material::Dielectric { ior, absorption } => {
-            let att = if front {
+        Material::Dielectric {
+            ior,
+            absorption,
+            cauchy,
+        } => {
+            let ior = Material::ior_at(ior, cauchy, lambda);
+            let att = if at.front {
                 Vec3A::ONE
             } else {
-                beer_lambert(absorption, travelled)
+                beer_lambert(absorption, at.t)
             };
-            let eta = if front { ior } else { 1.0 / ior };
+            let eta = if at.front { ior } else { 1.0 / ior };
             let f = fresnel_dielectric((-d.dot(ns)).max(0.0), eta);
             match refract(d, ns, eta).filter(|t| t.dot(ng) < 0.0) {
                 Some(t) if u >= f => {

@@ -201,6 +201,8 @@ impl LightTracer<'_> {
         let Some((mut ray, mut beta)) = self.emit(rng) else {
             return;
         };
+        let (lambda, w) = crate::spectrum::sample(self.scene.spectral, rng.random());
+        beta *= w;
         let scene = self.scene;
         let start = beta.max_element();
         let mut diffuse_vertices = 0;
@@ -208,7 +210,7 @@ impl LightTracer<'_> {
             let Some(arrival) = scene.accel.arrive(&ray) else {
                 return;
             };
-            let (sh, front, ng, ns) = (arrival.sh, arrival.front, arrival.ng, arrival.ns);
+            let (sh, ng, ns) = (arrival.sh, arrival.ng, arrival.ns);
             let d = ray.direction;
             let material = &scene.materials[sh.info.material as usize];
             let dir = match *material {
@@ -227,16 +229,7 @@ impl LightTracer<'_> {
                     }
                     dir
                 }
-                _ => match specular(
-                    material,
-                    d,
-                    ng,
-                    ns,
-                    front,
-                    arrival.t,
-                    rng.random(),
-                    Transport::Flux,
-                ) {
+                _ => match specular(material, &arrival, d, rng.random(), lambda, Transport::Flux) {
                     Some(b) => {
                         beta *= b.weight;
                         b.dir

@@ -4,7 +4,7 @@ use super::{MAX_BOUNCES, ROULETTE_AFTER};
 use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
-use crate::sampling::{LENS_DIM, PixelSampler, cosine_hemisphere, stream};
+use crate::sampling::{LENS_DIM, PixelSampler, WAVELENGTH_DIM, cosine_hemisphere, stream};
 use crate::scatter::{Transport, specular};
 use crate::scene::{Material, Scene};
 use glam::Vec3A;
@@ -19,10 +19,13 @@ pub fn path_trace(scene: &Scene, spp: u32, seed: u64, tile_done: &(dyn Fn() + Sy
     let s = &scene.settings;
     crate::tiles::render(s.width, s.height, tile_done, |x, y| {
         let mut sampler = PixelSampler::new(stream(seed ^ SALT, (y as u64) << 32 | x as u64), spp);
+        let spectral = scene.spectral;
         let mut sum = Vec3A::ZERO;
         for k in 0..spp {
             let (jx, jy) = sampler.get_2d(k, 0);
-            sum += radiance(
+            let (lambda, w) =
+                crate::spectrum::sample(spectral, sampler.get_2d(k, WAVELENGTH_DIM).0);
+            sum += w * radiance(
                 scene,
                 scene.camera.ray_through_lens(
                     x as f32 + jx,
@@ -32,13 +35,14 @@ pub fn path_trace(scene: &Scene, spp: u32, seed: u64, tile_done: &(dyn Fn() + Sy
                     sampler.get_2d(k, LENS_DIM),
                 ),
                 &mut sampler,
+                lambda,
             );
         }
         sum / spp as f32
     })
 }
 
-fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler) -> Vec3A {
+fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler, lambda: Option<f32>) -> Vec3A {
     let mut l = Vec3A::ZERO;
     let mut beta = Vec3A::ONE;
     let mut after_specular = true; // emission seen directly or through specular bounces counts
@@ -67,12 +71,10 @@ fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler) -> Vec3A {
             }
             _ => match specular(
                 material,
+                &arrival,
                 d,
-                ng,
-                ns,
-                front,
-                arrival.t,
                 sampler.get_1d(),
+                lambda,
                 Transport::Radiance,
             ) {
                 Some(b) => {

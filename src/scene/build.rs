@@ -258,6 +258,10 @@ impl<'a> Builder<'a> {
             plane_region(plane, centre, 4.0 * diagonal)
         });
         let hash = scene_hash(&self.prims, materials, &self.lights, &layout, &light);
+        let spectral = self
+            .prims
+            .iter()
+            .any(|p| materials[p.1.material as usize].is_dispersive());
         Ok(Scene {
             camera,
             settings,
@@ -269,6 +273,7 @@ impl<'a> Builder<'a> {
             targets,
             layout,
             hash,
+            spectral,
         })
     }
 
@@ -551,10 +556,38 @@ fn material(path: &str, m: &MaterialFile) -> Checked<Material> {
         MaterialFile::Mirror(f::MirrorMaterial { reflectance }) => Material::Mirror {
             reflectance: check::reflectance(&format!("{path}.reflectance"), *reflectance)?,
         },
-        MaterialFile::Dielectric(f::DielectricMaterial { ior, absorption }) => {
+        MaterialFile::Dielectric(f::DielectricMaterial {
+            ior,
+            absorption,
+            abbe,
+            cauchy,
+        }) => {
+            let ior = check::positive(&format!("{path}.ior"), *ior)?;
+            let cauchy = match (abbe, cauchy) {
+                (Some(_), Some(_)) => return Err(format!("{path}: give abbe or cauchy, not both")),
+                (Some(v), None) => Some(crate::spectrum::cauchy_from_abbe(
+                    ior,
+                    check::positive(&format!("{path}.abbe"), *v)?,
+                )),
+                (None, Some([a, b])) => {
+                    let n = |nm: f32| a + b / (nm * nm * 1e-6);
+                    if !(a.is_finite()
+                        && b.is_finite()
+                        && n(crate::spectrum::LAMBDA_MIN) > 0.0
+                        && n(crate::spectrum::LAMBDA_MAX) > 0.0)
+                    {
+                        return Err(format!(
+                            "{path}.cauchy: expected [A, B] giving a positive index over 380-780 nm, got [{a}, {b}]"
+                        ));
+                    }
+                    Some((*a, *b))
+                }
+                (None, None) => None,
+            };
             Material::Dielectric {
-                ior: check::positive(&format!("{path}.ior"), *ior)?,
+                ior,
                 absorption: check::non_negative(&format!("{path}.absorption"), *absorption)?,
+                cauchy,
             }
         }
     })

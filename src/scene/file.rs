@@ -181,6 +181,11 @@ pub struct DielectricMaterial {
     /// Beer–Lambert absorption coefficient inside, per metre per channel.
     #[serde(default)]
     pub absorption: Triple,
+    /// Dispersion by an Abbe number (`ior` is then the index at 587.56 nm).
+    pub abbe: Option<f32>,
+    /// Dispersion by Cauchy coefficients [A, B], n = A + B / lambda^2 with lambda in um
+    /// (`ior` is then ignored for rendering but kept as the d-line index).
+    pub cauchy: Option<[f32; 2]>,
 }
 
 fn ones() -> Triple {

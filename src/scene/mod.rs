@@ -42,4 +42,7 @@ pub struct Scene {
     pub layout: Layout,
     /// Hash of geometry, materials, lights and lightmap layout: what a lightmap depends on.
     pub hash: u64,
+    /// True when some shape's material disperses: then every path carries a sampled
+    /// wavelength. Otherwise everything stays RGB and pays nothing.
+    pub spectral: bool,
 }
