@@ -42,7 +42,7 @@ fn batches(scene: &Scene) -> Batches {
     let mut shadow = Vec::new();
     let mut incoherent = Vec::new();
     for r in &primary {
-        if let Some(hit) = scene.accel.intersect(r) {
+        if let Some(hit) = scene.accel.intersect(r, 0.0) {
             let sh = scene.accel.surface(r, &hit);
             let n = if r.direction.dot(sh.ng) < 0.0 {
                 sh.ng
@@ -121,9 +121,9 @@ fn main() {
             ];
             for (kind, rays, any_hit) in kinds {
                 let (rate, hits) = if any_hit {
-                    median_mrays(rays, threads, |r| scene.accel.occluded(r))
+                    median_mrays(rays, threads, |r| scene.accel.occluded(r, 0.0))
                 } else {
-                    median_mrays(rays, threads, |r| scene.accel.intersect(r).is_some())
+                    median_mrays(rays, threads, |r| scene.accel.intersect(r, 0.0).is_some())
                 };
                 println!(
                     "{name}, {kind} ({} rays), {threads}, {rate:.2}, {:.3}",

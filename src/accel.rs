@@ -1,8 +1,9 @@
-//! One BVH (obvhs CwBvh) over every bounded shape, plus the unbounded planes beside it:
-//! closest-hit and any-hit (shadow) queries, and the surface data at a hit.
+//! One BVH (obvhs CwBvh) over every static bounded shape, the unbounded planes beside it, and
+//! one BVH per moving object in its own frame: closest-hit and any-hit (shadow) queries at a
+//! time in the shutter, and the surface data at a hit.
 
 use crate::geometry::{RayShear, Shape, Triangle};
-use glam::Vec3A;
+use glam::{Affine3A, Quat, Vec3A};
 use obvhs::{
     BvhBuildParams,
     aabb::Aabb,
@@ -42,13 +43,66 @@ impl PrimInfo {
 /// `PrimInfo::normals` of a primitive shaded by its geometric normal.
 pub const NO_NORMALS: u32 = u32::MAX;
 
-/// The nearest hit of a ray: distance and primitive slot.
+/// `mover` of a static primitive.
+pub const STATIC: u32 = u32::MAX;
+
+/// Rigid motion of an object over the shutter: at shutter fraction s in [0, 1], rotation by
+/// s of `rotation` (slerp) about `pivot`, then translation by s x `translate`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Motion {
+    /// Point the rotation turns about (m).
+    pub pivot: Vec3A,
+    /// Displacement over the whole shutter (m).
+    pub translate: Vec3A,
+    /// Rotation over the whole shutter.
+    pub rotation: Quat,
+}
+
+impl Motion {
+    /// Object-to-world transform at shutter fraction `s`.
+    #[inline]
+    pub fn at(&self, s: f32) -> Affine3A {
+        let r = Quat::IDENTITY.slerp(self.rotation, s);
+        Affine3A::from_translation((self.pivot + s * self.translate).into())
+            * Affine3A::from_quat(r)
+            * Affine3A::from_translation((-self.pivot).into())
+    }
+
+    /// Bounds of `b` over the whole shutter (sampled at 17 instants, padded for the arcs).
+    pub fn swept(&self, b: &Aabb) -> Aabb {
+        let corners = |m: Affine3A| {
+            (0..8).map(move |k| {
+                m.transform_point3a(Vec3A::new(
+                    [b.min.x, b.max.x][k & 1],
+                    [b.min.y, b.max.y][k >> 1 & 1],
+                    [b.min.z, b.max.z][k >> 2],
+                ))
+            })
+        };
+        let mut out = Aabb::empty();
+        for i in 0..=16 {
+            for p in corners(self.at(i as f32 / 16.0)) {
+                out.extend(p);
+            }
+        }
+        // a rotating corner bulges between samples by at most r (1 - cos(angle / 32))
+        let (_, angle) = self.rotation.to_axis_angle();
+        let pad = b.diagonal().length() * (1.0 - (angle / 32.0).cos()) + 1e-6;
+        Aabb::new(out.min - Vec3A::splat(pad), out.max + Vec3A::splat(pad))
+    }
+}
+
+/// The nearest hit of a ray: distance, primitive slot and which structure holds it.
 #[derive(Clone, Copy, Debug)]
 pub struct Hit {
     /// Distance along the (unit) ray direction.
     pub t: f32,
-    /// Primitive slot in the accelerator.
+    /// Primitive slot in its structure.
     pub slot: u32,
+    /// Index of the moving object, or `STATIC`.
+    pub mover: u32,
+    /// Shutter fraction of the ray.
+    pub time: f32,
 }
 
 /// Geometry at a hit point.
@@ -56,6 +110,9 @@ pub struct Hit {
 pub struct SurfaceHit {
     /// World position (m).
     pub p: Vec3A,
+    /// Position in the object's own frame (equals `p` for static objects): lightmaps of moving
+    /// objects live there, so they gather light over the whole shutter.
+    pub local_p: Vec3A,
     /// Unit geometric normal (outward, or agreeing with the mesh's vertex normals).
     pub ng: Vec3A,
     /// Unit shading normal (interpolated vertex normal, else `ng`).
@@ -64,6 +121,8 @@ pub struct SurfaceHit {
     pub info: PrimInfo,
     /// Primitive slot (for `Accel::shape`).
     pub slot: u32,
+    /// Moving object index, or `STATIC`.
+    pub mover: u32,
 }
 
 /// A ray's nearest hit, seen from the side the ray arrives on.
@@ -81,19 +140,17 @@ pub struct Arrival {
     pub ns: Vec3A,
 }
 
-/// The acceleration structure and the primitives it indexes.
-pub struct Accel {
+/// A BVH over some shapes, with the unbounded ones beside it.
+struct Level {
     bvh: Option<CwBvh>,
     /// Shapes in BVH order, followed by the unbounded ones.
     shapes: Vec<Shape>,
     info: Vec<PrimInfo>,
     bounded: usize,
-    normals: Vec<[Vec3A; 3]>,
 }
 
-impl Accel {
-    /// Builds the BVH over `prims` (shape and owner) with the corner-normal table `normals`.
-    pub fn build(prims: Vec<(Shape, PrimInfo)>, normals: Vec<[Vec3A; 3]>) -> Accel {
+impl Level {
+    fn build(prims: Vec<(Shape, PrimInfo)>) -> Level {
         let (bounded, unbounded): (Vec<_>, Vec<_>) =
             prims.into_iter().partition(|(s, _)| s.aabb().is_some());
         let aabbs: Vec<Aabb> = bounded.iter().filter_map(|(s, _)| s.aabb()).collect();
@@ -117,80 +174,43 @@ impl Accel {
         };
         let mut shapes: Vec<Shape> = order.iter().map(|&i| bounded[i].0).collect();
         let mut info: Vec<PrimInfo> = order.iter().map(|&i| bounded[i].1).collect();
-        let bounded = shapes.len();
+        let n_bounded = shapes.len();
         shapes.extend(unbounded.iter().map(|p| p.0));
         info.extend(unbounded.iter().map(|p| p.1));
-        Accel {
+        Level {
             bvh,
             shapes,
             info,
-            bounded,
-            normals,
+            bounded: n_bounded,
         }
     }
 
-    /// Number of primitives.
-    pub fn len(&self) -> usize {
-        self.shapes.len()
-    }
-
-    /// True when there is nothing to hit.
-    pub fn is_empty(&self) -> bool {
-        self.shapes.is_empty()
-    }
-
-    /// True when the scene has infinite planes (which `bounds` leaves out).
-    pub fn has_unbounded(&self) -> bool {
-        self.bounded < self.shapes.len()
-    }
-
-    /// Bounds of every bounded primitive (planes excluded).
-    pub fn bounds(&self) -> Option<Aabb> {
-        self.bvh.as_ref().map(|b| b.total_aabb)
-    }
-
-    /// The shape in `slot`.
+    /// Nearest (t, slot) in `(ray.tmin, ray.tmax)`.
     #[inline]
-    pub fn shape(&self, slot: u32) -> &Shape {
-        &self.shapes[slot as usize]
-    }
-
-    /// The nearest hit in `(ray.tmin, ray.tmax)`.
-    #[inline]
-    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+    fn intersect(&self, ray: &Ray) -> Option<(f32, u32)> {
         let shear = RayShear::new(ray);
-        let mut best = Hit {
-            t: ray.tmax,
-            slot: u32::MAX,
-        };
+        let mut best = (ray.tmax, u32::MAX);
         if let Some(bvh) = &self.bvh {
             let mut hit = RayHit::none();
             if bvh.ray_traverse(*ray, &mut hit, |r, slot| {
                 self.shapes[slot].intersect(r, &shear)
             }) {
-                best = Hit {
-                    t: hit.t,
-                    slot: hit.primitive_id,
-                };
+                best = (hit.t, hit.primitive_id);
             }
         }
         let mut r = *ray;
         for slot in self.bounded..self.shapes.len() {
-            r.tmax = best.t;
+            r.tmax = best.0;
             let t = self.shapes[slot].intersect(&r, &shear);
-            if t < best.t {
-                best = Hit {
-                    t,
-                    slot: slot as u32,
-                };
+            if t < best.0 {
+                best = (t, slot as u32);
             }
         }
-        (best.slot != u32::MAX).then_some(best)
+        (best.1 != u32::MAX).then_some(best)
     }
 
-    /// True when something lies in `(ray.tmin, ray.tmax)`.
     #[inline]
-    pub fn occluded(&self, ray: &Ray) -> bool {
+    fn occluded(&self, ray: &Ray) -> bool {
         let shear = RayShear::new(ray);
         if self.shapes[self.bounded..]
             .iter()
@@ -202,11 +222,154 @@ impl Accel {
             !bvh.ray_traverse_miss(*ray, |r, slot| self.shapes[slot].intersect(r, &shear))
         })
     }
+}
 
-    /// The nearest hit of `ray` with its normals turned toward the side the ray comes from.
+/// A moving object: its motion, its own BVH (in its frame at shutter open) and swept bounds.
+struct Mover {
+    motion: Motion,
+    level: Level,
+    swept: Aabb,
+}
+
+/// The acceleration structures and the primitives they index.
+pub struct Accel {
+    fixed: Level,
+    movers: Vec<Mover>,
+    normals: Vec<[Vec3A; 3]>,
+}
+
+/// `ray` seen in the frame that `to_world` maps to the world (rigid: distances are kept).
+#[inline]
+fn to_local(ray: &Ray, to_world: &Affine3A) -> Ray {
+    let inv = to_world.inverse();
+    Ray::new(
+        inv.transform_point3a(ray.origin),
+        inv.transform_vector3a(ray.direction).normalize(),
+        ray.tmin,
+        ray.tmax,
+    )
+}
+
+impl Accel {
+    /// Builds the BVHs over `prims` (shape and owner) with the corner-normal table `normals`;
+    /// objects listed in `motions` (object id, motion) get their own BVH and move.
+    pub fn build(
+        prims: Vec<(Shape, PrimInfo)>,
+        normals: Vec<[Vec3A; 3]>,
+        motions: &[(u32, Motion)],
+    ) -> Accel {
+        let mut fixed = Vec::new();
+        let mut moving: Vec<Vec<(Shape, PrimInfo)>> = vec![Vec::new(); motions.len()];
+        for p in prims {
+            match motions.iter().position(|(o, _)| *o == p.1.object) {
+                Some(m) => moving[m].push(p),
+                None => fixed.push(p),
+            }
+        }
+        let movers = motions
+            .iter()
+            .zip(moving)
+            .filter(|(_, prims)| !prims.is_empty())
+            .map(|(&(_, motion), prims)| {
+                let level = Level::build(prims);
+                let bounds = level.bvh.as_ref().map_or(Aabb::empty(), |b| b.total_aabb);
+                Mover {
+                    motion,
+                    swept: motion.swept(&bounds),
+                    level,
+                }
+            })
+            .collect();
+        Accel {
+            fixed: Level::build(fixed),
+            movers,
+            normals,
+        }
+    }
+
+    /// Number of primitives.
+    pub fn len(&self) -> usize {
+        self.fixed.shapes.len()
+            + self
+                .movers
+                .iter()
+                .map(|m| m.level.shapes.len())
+                .sum::<usize>()
+    }
+
+    /// True when there is nothing to hit.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// True when the scene has infinite planes (which `bounds` leaves out).
+    pub fn has_unbounded(&self) -> bool {
+        self.fixed.bounded < self.fixed.shapes.len()
+    }
+
+    /// Bounds of every bounded primitive over the shutter (planes excluded).
+    pub fn bounds(&self) -> Option<Aabb> {
+        let fixed = self.fixed.bvh.as_ref().map(|b| b.total_aabb);
+        self.movers
+            .iter()
+            .map(|m| m.swept)
+            .chain(fixed)
+            .reduce(|a, b| a.union(&b))
+    }
+
+    /// The shape a surface hit lies on (in its object's own frame for moving objects).
     #[inline]
-    pub fn arrive(&self, ray: &Ray) -> Option<Arrival> {
-        let hit = self.intersect(ray)?;
+    pub fn shape(&self, sh: &SurfaceHit) -> &Shape {
+        let level = if sh.mover == STATIC {
+            &self.fixed
+        } else {
+            &self.movers[sh.mover as usize].level
+        };
+        &level.shapes[sh.slot as usize]
+    }
+
+    /// The nearest hit in `(ray.tmin, ray.tmax)` at shutter fraction `time`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, time: f32) -> Option<Hit> {
+        let mut best = self.fixed.intersect(ray).map(|(t, slot)| Hit {
+            t,
+            slot,
+            mover: STATIC,
+            time,
+        });
+        for (i, m) in self.movers.iter().enumerate() {
+            let mut r = *ray;
+            r.tmax = best.map_or(ray.tmax, |h| h.t);
+            if !m.swept.intersect_ray(&r).is_finite() {
+                continue;
+            }
+            if let Some((t, slot)) = m.level.intersect(&to_local(&r, &m.motion.at(time))) {
+                best = Some(Hit {
+                    t,
+                    slot,
+                    mover: i as u32,
+                    time,
+                });
+            }
+        }
+        best
+    }
+
+    /// True when something lies in `(ray.tmin, ray.tmax)` at shutter fraction `time`.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray, time: f32) -> bool {
+        self.fixed.occluded(ray)
+            || self.movers.iter().any(|m| {
+                m.swept.intersect_ray(ray).is_finite()
+                    && m.level.occluded(&to_local(ray, &m.motion.at(time)))
+            })
+    }
+
+    /// The nearest hit of `ray` at shutter fraction `time` with its normals turned toward the
+    /// side the ray comes from.
+    #[inline]
+    pub fn arrive(&self, ray: &Ray, time: f32) -> Option<Arrival> {
+        let hit = self.intersect(ray, time)?;
         let sh = self.surface(ray, &hit);
         let front = ray.direction.dot(sh.ng) < 0.0;
         let (ng, ns) = if front {
@@ -225,24 +388,40 @@ impl Accel {
 
     /// Position and normals at `hit` of `ray`.
     pub fn surface(&self, ray: &Ray, hit: &Hit) -> SurfaceHit {
-        let slot = hit.slot as usize;
-        let shape = &self.shapes[slot];
-        let info = self.info[slot];
-        let along = ray.origin + ray.direction * hit.t;
-        if let Shape::Triangle(tri) = shape {
-            return self.triangle_surface(tri, ray, along, info, hit.slot);
+        if hit.mover == STATIC {
+            return self.level_surface(&self.fixed, ray, hit);
         }
-        let p = match shape {
-            Shape::Sphere(s) => s.center + (along - s.center).normalize() * s.radius,
-            _ => along,
+        let m = &self.movers[hit.mover as usize];
+        let to_world = m.motion.at(hit.time);
+        let local = self.level_surface(&m.level, &to_local(ray, &to_world), hit);
+        SurfaceHit {
+            p: to_world.transform_point3a(local.p),
+            ng: to_world.transform_vector3a(local.ng).normalize(),
+            ns: to_world.transform_vector3a(local.ns).normalize(),
+            ..local
+        }
+    }
+
+    fn level_surface(&self, level: &Level, ray: &Ray, hit: &Hit) -> SurfaceHit {
+        let shape = &level.shapes[hit.slot as usize];
+        let info = level.info[hit.slot as usize];
+        let along = ray.origin + ray.direction * hit.t;
+        let (p, ng, ns) = match shape {
+            Shape::Triangle(tri) => self.triangle_surface(tri, ray, along, &info),
+            Shape::Sphere(s) => {
+                let p = s.center + (along - s.center).normalize() * s.radius;
+                (p, shape.normal(p), shape.normal(p))
+            }
+            _ => (along, shape.normal(along), shape.normal(along)),
         };
-        let ng = shape.normal(p);
         SurfaceHit {
             p,
+            local_p: p,
             ng,
-            ns: ng,
+            ns,
             info,
             slot: hit.slot,
+            mover: hit.mover,
         }
     }
 
@@ -251,9 +430,8 @@ impl Accel {
         tri: &Triangle,
         ray: &Ray,
         along: Vec3A,
-        info: PrimInfo,
-        slot: u32,
-    ) -> SurfaceHit {
+        info: &PrimInfo,
+    ) -> (Vec3A, Vec3A, Vec3A) {
         let open = Ray::new(ray.origin, ray.direction, ray.tmin, f32::INFINITY);
         let (b1, b2) = tri
             .intersect(&open, &RayShear::new(&open))
@@ -275,12 +453,38 @@ impl Accel {
             }
             None => ng,
         };
-        SurfaceHit {
-            p,
-            ng,
-            ns,
-            info,
-            slot,
+        (p, ng, ns)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn swept_bounds_hold_the_object_at_every_instant() {
+        let m = Motion {
+            pivot: Vec3A::new(0.0, 1.0, 0.0),
+            translate: Vec3A::new(2.0, 0.0, 0.0),
+            rotation: Quat::from_rotation_z(1.5),
+        };
+        let b = Aabb::new(Vec3A::new(-1.0, 0.5, -0.2), Vec3A::new(1.0, 1.5, 0.2));
+        let swept = m.swept(&b);
+        for i in 0..=1000 {
+            let t = m.at(i as f32 / 1000.0);
+            for k in 0..8 {
+                let c = Vec3A::new(
+                    [b.min.x, b.max.x][k & 1],
+                    [b.min.y, b.max.y][k >> 1 & 1],
+                    [b.min.z, b.max.z][k >> 2],
+                );
+                let p = t.transform_point3a(c);
+                assert!(
+                    p.cmpge(swept.min - 1e-5).all() && p.cmple(swept.max + 1e-5).all(),
+                    "{p} outside at {i}"
+                );
+            }
         }
+        assert!((m.at(1.0).transform_point3a(m.pivot) - (m.pivot + m.translate)).length() < 1e-6);
     }
 }

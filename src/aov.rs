@@ -47,7 +47,7 @@ fn kind_of(scene: &Scene, x: f32, y: f32) -> HitKind {
     let ray = scene.camera.ray(x, y, s.width, s.height);
     match scene
         .accel
-        .intersect(&ray)
+        .intersect(&ray, 0.0)
         .map(|h| scene.materials[scene.accel.surface(&ray, &h).info.material as usize])
     {
         None => HitKind::None,
@@ -80,19 +80,6 @@ pub fn render(scene: &Scene) -> Aov {
         };
         Vec3A::splat(kind as u8 as f32)
     });
-    let centre = crate::tiles::render(w, h, &no_progress, |x, y| {
-        let ray = scene.camera.ray(x as f32 + 0.5, y as f32 + 0.5, w, h);
-        scene
-            .accel
-            .intersect(&ray)
-            .map_or(Vec3A::new(-1.0, 0.0, 0.0), |hit| {
-                Vec3A::new(
-                    scene.accel.surface(&ray, &hit).info.object as f32,
-                    hit.t,
-                    hit.slot as f32,
-                )
-            })
-    });
     let mut aov = Aov {
         width: w,
         height: h,
@@ -102,34 +89,26 @@ pub fn render(scene: &Scene) -> Aov {
         normal: Image::new(w, h),
         depth: Image::new(w, h),
     };
-    for (i, (c, k)) in centre.pixels.iter().zip(&code.pixels).enumerate() {
+    for (i, k) in code.pixels.iter().enumerate() {
         aov.kind.push(match k.x as u8 {
             1 => HitKind::Diffuse,
             2 => HitKind::Specular,
             0 => HitKind::None,
             _ => HitKind::Mixed,
         });
-        aov.object.push(c.x);
-        if c.x >= 0.0 {
-            let (x, y) = (i as u32 % w, i as u32 / w);
-            let ray = scene.camera.ray(x as f32 + 0.5, y as f32 + 0.5, w, h);
-            let sh = scene.accel.surface(
-                &ray,
-                &crate::accel::Hit {
-                    t: c.y,
-                    slot: c.z as u32,
-                },
-            );
-            aov.albedo.pixels[i] = match scene.materials[sh.info.material as usize] {
-                Material::Diffuse { albedo } => albedo,
-                _ => Vec3A::ZERO,
-            };
-            aov.normal.pixels[i] = if ray.direction.dot(sh.ng) < 0.0 {
-                sh.ns
-            } else {
-                -sh.ns
-            };
-            aov.depth.pixels[i] = Vec3A::splat(c.y);
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        let ray = scene.camera.ray(x as f32 + 0.5, y as f32 + 0.5, w, h);
+        match scene.accel.arrive(&ray, 0.0) {
+            Some(a) => {
+                aov.object.push(a.sh.info.object as f32);
+                aov.albedo.pixels[i] = match scene.materials[a.sh.info.material as usize] {
+                    Material::Diffuse { albedo } => albedo,
+                    _ => Vec3A::ZERO,
+                };
+                aov.normal.pixels[i] = a.ns;
+                aov.depth.pixels[i] = Vec3A::splat(a.t);
+            }
+            None => aov.object.push(-1.0),
         }
     }
     aov

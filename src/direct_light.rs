@@ -11,13 +11,15 @@ use obvhs::ray::Ray;
 const SHADOW_GAP: f32 = 1e-4;
 
 /// Irradiance at a diffuse point from every light, through shadow rays. Specular objects
-/// block shadow rays. `ng`, `ns` face the side the light is gathered on; `sample(i)` gives the
-/// 2D sample for light `i`.
+/// block shadow rays. `ng`, `ns` face the side the light is gathered on; `time` is the
+/// shutter fraction the shadow rays see the scene at; `sample(i)` gives the 2D sample for
+/// light `i`.
 pub fn irradiance(
     scene: &Scene,
     p: Vec3A,
     ng: Vec3A,
     ns: Vec3A,
+    time: f32,
     mut sample: impl FnMut(usize) -> (f32, f32),
 ) -> Vec3A {
     let origin = offset_origin(p, ng);
@@ -33,7 +35,7 @@ pub fn irradiance(
                 let dist = v.length();
                 let wi = v / dist;
                 let c = toward(wi);
-                if c > 0.0 && visible(scene, origin, wi, dist) {
+                if c > 0.0 && visible(scene, origin, wi, dist, time) {
                     intensity * c / (dist * dist)
                 } else {
                     Vec3A::ZERO
@@ -50,7 +52,7 @@ pub fn irradiance(
                 let dist = v.length();
                 let wi = v / dist;
                 let c = toward(wi) * Light::spot_falloff(axis, cutoff, beam, -wi);
-                if c > 0.0 && visible(scene, origin, wi, dist) {
+                if c > 0.0 && visible(scene, origin, wi, dist, time) {
                     intensity * c / (dist * dist)
                 } else {
                     Vec3A::ZERO
@@ -62,7 +64,7 @@ pub fn irradiance(
             } => {
                 let wi = -direction;
                 let c = toward(wi);
-                if c > 0.0 && visible(scene, origin, wi, f32::INFINITY) {
+                if c > 0.0 && visible(scene, origin, wi, f32::INFINITY, time) {
                     irradiance * c
                 } else {
                     Vec3A::ZERO
@@ -73,7 +75,7 @@ pub fn irradiance(
                 match sample_sphere_cone(p, &sphere, u) {
                     Some((wi, dist, pdf)) => {
                         let c = toward(wi);
-                        if c > 0.0 && visible(scene, origin, wi, dist * (1.0 - SHADOW_GAP)) {
+                        if c > 0.0 && visible(scene, origin, wi, dist * (1.0 - SHADOW_GAP), time) {
                             radiance * c / pdf
                         } else {
                             Vec3A::ZERO
@@ -90,7 +92,10 @@ pub fn irradiance(
                 let wi = v / dist;
                 let cos_l = -quad.normal().dot(wi);
                 let c = toward(wi);
-                if c > 0.0 && cos_l > 0.0 && visible(scene, origin, wi, dist * (1.0 - SHADOW_GAP)) {
+                if c > 0.0
+                    && cos_l > 0.0
+                    && visible(scene, origin, wi, dist * (1.0 - SHADOW_GAP), time)
+                {
                     radiance * (c * cos_l * quad.area() / dist2)
                 } else {
                     Vec3A::ZERO
@@ -101,10 +106,10 @@ pub fn irradiance(
     e
 }
 
-/// True when nothing lies between `origin` and `dist` along `wi`.
+/// True when nothing lies between `origin` and `dist` along `wi` at shutter fraction `time`.
 #[inline]
-pub fn visible(scene: &Scene, origin: Vec3A, wi: Vec3A, dist: f32) -> bool {
-    !scene.accel.occluded(&Ray::new(origin, wi, 0.0, dist))
+pub fn visible(scene: &Scene, origin: Vec3A, wi: Vec3A, dist: f32, time: f32) -> bool {
+    !scene.accel.occluded(&Ray::new(origin, wi, 0.0, dist), time)
 }
 
 /// Radiance an area light's surface sends along `d` toward the viewer (`front`: the ray hit

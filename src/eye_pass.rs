@@ -7,9 +7,8 @@ use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
 use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
-use crate::sampling::{FIRST_LIGHT_DIM, LENS_DIM, PixelSampler, WAVELENGTH_DIM, stream};
+use crate::sampling::{FIRST_LIGHT_DIM, LENS_DIM, PathSample, PixelSampler, stream};
 use crate::scene::{Material, Scene};
-use crate::spectrum;
 use glam::Vec3A;
 use obvhs::ray::Ray;
 use std::f32::consts::FRAC_1_PI;
@@ -39,7 +38,7 @@ impl EyePass<'_> {
     fn pixel(&self, x: u32, y: u32) -> Vec3A {
         let s = &self.scene.settings;
         let mut sampler = PixelSampler::new(stream(s.seed, (y as u64) << 32 | x as u64), s.spp);
-        let spectral = self.scene.spectral;
+        let (spectral, moving) = (self.scene.spectral, self.scene.motion_blur);
         let mut sum = Vec3A::ZERO;
         for k in 0..s.spp {
             let (jx, jy) = sampler.get_2d(k, 0);
@@ -50,14 +49,15 @@ impl EyePass<'_> {
                 s.height,
                 sampler.get_2d(k, LENS_DIM),
             );
-            // with dispersion, each sample carries one wavelength, weighted back to RGB
-            let (lambda, w) = spectrum::sample(spectral, sampler.get_2d(k, WAVELENGTH_DIM).0);
-            sum += w * self.radiance(&ray, 0, w, &mut sampler, k, lambda);
+            // with dispersion each sample carries one wavelength (weighted back to RGB), with
+            // motion blur one time
+            let (smp, w) = sampler.path_sample(k, spectral, moving);
+            sum += w * self.radiance(&ray, 0, w, &mut sampler, smp);
         }
         sum / s.spp as f32
     }
 
-    /// Radiance arriving along `ray` (at wavelength `lambda` nm, if the scene disperses);
+    /// Radiance arriving along `ray` for camera sample `smp` (its wavelength and time);
     /// `weight` is this branch's factor on the pixel.
     fn radiance(
         &self,
@@ -65,11 +65,10 @@ impl EyePass<'_> {
         depth: u32,
         weight: Vec3A,
         sampler: &mut PixelSampler,
-        k: u32,
-        lambda: Option<f32>,
+        smp: PathSample,
     ) -> Vec3A {
         let scene = self.scene;
-        let Some(arrival) = scene.accel.arrive(ray) else {
+        let Some(arrival) = scene.accel.arrive(ray, smp.time) else {
             return Vec3A::ZERO;
         };
         let (sh, front, ng, ns) = (arrival.sh, arrival.front, arrival.ng, arrival.ns);
@@ -83,8 +82,8 @@ impl EyePass<'_> {
             Material::Diffuse { albedo } => {
                 albedo
                     * FRAC_1_PI
-                    * (direct_light::irradiance(scene, sh.p, ng, ns, |i| {
-                        sampler.get_2d(k, FIRST_LIGHT_DIM + i)
+                    * (direct_light::irradiance(scene, sh.p, ng, ns, smp.time, |i| {
+                        sampler.get_2d(smp.k, FIRST_LIGHT_DIM + i)
                     }) + self.caustic(&sh, front))
             }
             Material::Mirror { reflectance } => {
@@ -93,14 +92,14 @@ impl EyePass<'_> {
                     return Vec3A::ZERO;
                 }
                 let r = spawn(sh.p, ng, reflect(d, ns));
-                reflectance * self.radiance(&r, depth + 1, w, sampler, k, lambda)
+                reflectance * self.radiance(&r, depth + 1, w, sampler, smp)
             }
             Material::Dielectric {
                 ior,
                 absorption,
                 cauchy,
             } => {
-                let ior = Material::ior_at(ior, cauchy, lambda);
+                let ior = Material::ior_at(ior, cauchy, smp.lambda);
                 // Beer–Lambert over the segment just travelled inside the medium
                 let att = if front {
                     Vec3A::ONE
@@ -122,14 +121,14 @@ impl EyePass<'_> {
                 let wr = weight * att * f;
                 if wr.max_element() >= threshold {
                     let r = spawn(sh.p, ng, reflect(d, ns));
-                    l += f * self.radiance(&r, depth + 1, wr, sampler, k, lambda);
+                    l += f * self.radiance(&r, depth + 1, wr, sampler, smp);
                 }
                 // radiance crossing an interface scales by (n_incident / n_transmitted)^2
                 let tscale = (1.0 - f) / (eta * eta);
                 let wt = weight * att * tscale;
                 if let Some(t) = t.filter(|_| wt.max_element() >= threshold) {
                     let r = spawn(sh.p, -ng, t);
-                    l += tscale * self.radiance(&r, depth + 1, wt, sampler, k, lambda);
+                    l += tscale * self.radiance(&r, depth + 1, wt, sampler, smp);
                 }
                 att * l
             }
@@ -143,7 +142,7 @@ impl EyePass<'_> {
             return Vec3A::ZERO;
         };
         let layout = &self.scene.layout;
-        match layout.coords(self.scene.accel.shape(sh.slot), &sh.info, sh.p, front) {
+        match layout.coords(self.scene.accel.shape(sh), &sh.info, sh.local_p, front) {
             Some((patch, u, v)) => layout.filtered(e, patch, sh.info.local, u, v),
             None => Vec3A::ZERO,
         }

@@ -444,11 +444,16 @@ impl PhotonTracer<'_> {
         let Some((mut ray, mut n, lambda)) = self.emission.sample(rng) else {
             return;
         };
+        let time = if self.scene.motion_blur {
+            rng.random()
+        } else {
+            0.0
+        };
         Ledger::book(&mut ledger.emitted, n);
         let emitted_max = *n.iter().max().unwrap_or(&0) as f64;
         let scene = self.scene;
         for bounce in 0..scene.light.max_depth {
-            let Some(arrival) = scene.accel.arrive(&ray) else {
+            let Some(arrival) = scene.accel.arrive(&ray, time) else {
                 return Ledger::book(&mut ledger.escaped, n);
             };
             let (sh, front, ng) = (arrival.sh, arrival.front, arrival.ng);
@@ -499,8 +504,8 @@ impl PhotonTracer<'_> {
 
     fn deposit(&self, sh: &SurfaceHit, front: bool, n: [u64; 3], ledger: &mut Ledger) {
         let layout = &self.scene.layout;
-        let shape = self.scene.accel.shape(sh.slot);
-        let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.p, front) else {
+        let shape = self.scene.accel.shape(sh);
+        let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.local_p, front) else {
             return Ledger::book(&mut ledger.escaped, n);
         };
         let t = layout.texel(patch, sh.info.local, u, v);

@@ -38,8 +38,9 @@ pub struct PixelSampler {
 pub const STRATIFIED_DIMS: usize = 8;
 /// The dimension pair of the lens sample.
 pub const LENS_DIM: usize = 1;
-/// The dimension pair whose first number picks the wavelength (scenes with dispersion).
-pub const WAVELENGTH_DIM: usize = 2;
+/// The dimension pair whose numbers pick the wavelength (scenes with dispersion) and the time
+/// in the shutter (scenes with motion blur): one joint, stratified draw.
+pub const WAVELENGTH_TIME_DIM: usize = 2;
 /// The dimension pair of light 0's sample; light i uses `FIRST_LIGHT_DIM + i`.
 pub const FIRST_LIGHT_DIM: usize = 3;
 
@@ -93,11 +94,38 @@ impl PixelSampler {
         )
     }
 
+    /// The wavelength and time of camera sample `k` and the RGB weight of the wavelength:
+    /// a wavelength only in a `spectral` scene, a time only when `moving` (else 0).
+    #[inline]
+    pub fn path_sample(&mut self, k: u32, spectral: bool, moving: bool) -> (PathSample, Vec3A) {
+        let (u, v) = self.get_2d(k, WAVELENGTH_TIME_DIM);
+        let (lambda, w) = crate::spectrum::sample(spectral, u);
+        (
+            PathSample {
+                k,
+                lambda,
+                time: if moving { v } else { 0.0 },
+            },
+            w,
+        )
+    }
+
     /// A uniform number in [0, 1).
     #[inline]
     pub fn get_1d(&mut self) -> f32 {
         self.rng.random()
     }
+}
+
+/// What one camera sample carries down its path besides the ray.
+#[derive(Clone, Copy, Debug)]
+pub struct PathSample {
+    /// Sample index within the pixel (for stratified light samples).
+    pub k: u32,
+    /// Wavelength (nm) in a scene with dispersion.
+    pub lambda: Option<f32>,
+    /// Shutter fraction in [0, 1).
+    pub time: f32,
 }
 
 /// A unit vector in the frame whose z axis is the unit vector `w`.

@@ -153,7 +153,7 @@ radiance = [10.0, 10.0, 10.0]
         let mut rng = arvo::sampling::stream(1, 2);
         (0..4096)
             .map(|k| {
-                arvo::direct_light::irradiance(s, p, Vec3A::Y, Vec3A::Y, |_| {
+                arvo::direct_light::irradiance(s, p, Vec3A::Y, Vec3A::Y, 0.0, |_| {
                     (
                         ((k / 64) as f32 + rng.random::<f32>()) / 64.0,
                         ((k % 64) as f32 + rng.random::<f32>()) / 64.0,

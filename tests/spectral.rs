@@ -34,7 +34,7 @@ fn prism_deviation_per_wavelength_follows_snell() {
         let n = Material::ior_at(ior, cauchy, Some(lambda));
         let mut ray = Ray::new(origin, d0, 0.0, f32::INFINITY);
         for _ in 0..2 {
-            let a = s.accel.arrive(&ray).expect("the ray meets the prism");
+            let a = s.accel.arrive(&ray, 0.0).expect("the ray meets the prism");
             let m = &s.materials[a.sh.info.material as usize];
             let b = arvo::scatter::specular(
                 m,

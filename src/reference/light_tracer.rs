@@ -202,12 +202,17 @@ impl LightTracer<'_> {
             return;
         };
         let (lambda, w) = crate::spectrum::sample(self.scene.spectral, rng.random());
+        let time = if self.scene.motion_blur {
+            rng.random()
+        } else {
+            0.0
+        };
         beta *= w;
         let scene = self.scene;
         let start = beta.max_element();
         let mut diffuse_vertices = 0;
         for bounce in 0..MAX_BOUNCES {
-            let Some(arrival) = scene.accel.arrive(&ray) else {
+            let Some(arrival) = scene.accel.arrive(&ray, time) else {
                 return;
             };
             let (sh, ng, ns) = (arrival.sh, arrival.ng, arrival.ns);
@@ -217,7 +222,7 @@ impl LightTracer<'_> {
                 Material::Emitter { .. } => return,
                 Material::Diffuse { albedo } => {
                     let lens = (rng.random(), rng.random());
-                    self.connect(sh.p, ng, ns, -d, beta * albedo / PI, lens, img);
+                    self.connect(sh.p, ng, ns, -d, beta * albedo / PI, (lens, time), img);
                     diffuse_vertices += 1;
                     if diffuse_vertices >= self.diffuse_depth {
                         return;
@@ -254,7 +259,7 @@ impl LightTracer<'_> {
     /// normals the photon's irradiance is taken by `ns` (as the eye pass does) and the pixel's
     /// footprint by `ng`.
     /// A thin lens is sampled at `lens` (uniform in area, whose pdf cancels the lens area in the
-    /// camera's importance).
+    /// camera's importance); the photon's shutter fraction is `time`.
     #[allow(clippy::too_many_arguments)]
     fn connect(
         &self,
@@ -263,7 +268,7 @@ impl LightTracer<'_> {
         ns: Vec3A,
         wi: Vec3A,
         f: Vec3A,
-        lens: (f32, f32),
+        (lens, time): ((f32, f32), f32),
         img: &mut [[f64; 3]],
     ) {
         let s = &self.scene.settings;
@@ -278,8 +283,13 @@ impl LightTracer<'_> {
         if cos_p <= 0.0 || shading == 0.0 {
             return;
         }
-        if !crate::direct_light::visible(self.scene, offset_origin(p, ng), wc, dist * (1.0 - 1e-5))
-        {
+        if !crate::direct_light::visible(
+            self.scene,
+            offset_origin(p, ng),
+            wc,
+            dist * (1.0 - 1e-5),
+            time,
+        ) {
             return;
         }
         // pixel value = (1 / pixel area) * integral of L over the pixel's image-plane area:

@@ -4,7 +4,7 @@ use super::{MAX_BOUNCES, ROULETTE_AFTER};
 use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
-use crate::sampling::{LENS_DIM, PixelSampler, WAVELENGTH_DIM, cosine_hemisphere, stream};
+use crate::sampling::{LENS_DIM, PathSample, PixelSampler, cosine_hemisphere, stream};
 use crate::scatter::{Transport, specular};
 use crate::scene::{Material, Scene};
 use glam::Vec3A;
@@ -19,12 +19,10 @@ pub fn path_trace(scene: &Scene, spp: u32, seed: u64, tile_done: &(dyn Fn() + Sy
     let s = &scene.settings;
     crate::tiles::render(s.width, s.height, tile_done, |x, y| {
         let mut sampler = PixelSampler::new(stream(seed ^ SALT, (y as u64) << 32 | x as u64), spp);
-        let spectral = scene.spectral;
         let mut sum = Vec3A::ZERO;
         for k in 0..spp {
             let (jx, jy) = sampler.get_2d(k, 0);
-            let (lambda, w) =
-                crate::spectrum::sample(spectral, sampler.get_2d(k, WAVELENGTH_DIM).0);
+            let (smp, w) = sampler.path_sample(k, scene.spectral, scene.motion_blur);
             sum += w * radiance(
                 scene,
                 scene.camera.ray_through_lens(
@@ -35,19 +33,19 @@ pub fn path_trace(scene: &Scene, spp: u32, seed: u64, tile_done: &(dyn Fn() + Sy
                     sampler.get_2d(k, LENS_DIM),
                 ),
                 &mut sampler,
-                lambda,
+                smp,
             );
         }
         sum / spp as f32
     })
 }
 
-fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler, lambda: Option<f32>) -> Vec3A {
+fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler, smp: PathSample) -> Vec3A {
     let mut l = Vec3A::ZERO;
     let mut beta = Vec3A::ONE;
     let mut after_specular = true; // emission seen directly or through specular bounces counts
     for bounce in 0..MAX_BOUNCES {
-        let Some(arrival) = scene.accel.arrive(&ray) else {
+        let Some(arrival) = scene.accel.arrive(&ray, smp.time) else {
             break;
         };
         let (sh, front, ng, ns) = (arrival.sh, arrival.front, arrival.ng, arrival.ns);
@@ -61,7 +59,7 @@ fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler, lambda: Opt
                 break;
             }
             Material::Diffuse { albedo } => {
-                let e = direct_light::irradiance(scene, sh.p, ng, ns, |_| {
+                let e = direct_light::irradiance(scene, sh.p, ng, ns, smp.time, |_| {
                     (sampler.get_1d(), sampler.get_1d())
                 });
                 l += beta * albedo * FRAC_1_PI * e;
@@ -74,7 +72,7 @@ fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler, lambda: Opt
                 &arrival,
                 d,
                 sampler.get_1d(),
-                lambda,
+                smp.lambda,
                 Transport::Radiance,
             ) {
                 Some(b) => {

@@ -2,7 +2,7 @@
 
 use super::file::{self as f, CameraFile, LightFile, MaterialFile, SceneFile, ShapeFile, Triple};
 use super::{Camera, Light, LightSettings, Material, RenderSettings, Scene, load_obj, placement};
-use crate::accel::{Accel, NO_NORMALS, PrimInfo};
+use crate::accel::{Accel, Motion, NO_NORMALS, PrimInfo};
 use crate::error::{Error, Result};
 use crate::lightmap::Layout;
 type Checked<T> = std::result::Result<T, String>;
@@ -162,6 +162,7 @@ struct Builder<'a> {
     lights: Vec<Light>,
     prims: Vec<(Shape, PrimInfo)>,
     normals: Vec<[Vec3A; 3]>,
+    motions: Vec<(u32, Motion)>,
     warnings: Vec<String>,
 }
 
@@ -174,6 +175,7 @@ impl<'a> Builder<'a> {
             lights: Vec::new(),
             prims: Vec::new(),
             normals: Vec::new(),
+            motions: Vec::new(),
             warnings: Vec::new(),
         }
     }
@@ -254,10 +256,30 @@ impl<'a> Builder<'a> {
                 layout.texel_size
             ));
         }
-        let targets = specular_targets(&self.prims, materials, |plane| {
+        let targets = specular_targets(&self.prims, materials, &self.motions, |plane| {
             plane_region(plane, centre, 4.0 * diagonal)
         });
-        let hash = scene_hash(&self.prims, materials, &self.lights, &layout, &light);
+        let shutter = file.camera.shutter.unwrap_or([0.0, 0.0]);
+        if !(shutter[0].is_finite() && shutter[1].is_finite() && shutter[0] <= shutter[1]) {
+            return Err(format!(
+                "camera.shutter: expected [open, close] seconds with open <= close, got {shutter:?}"
+            ));
+        }
+        // a shutter of zero length shows every object at its shutter-open pose
+        let motion_blur = shutter[1] > shutter[0] && !self.motions.is_empty();
+        let motions = if motion_blur {
+            std::mem::take(&mut self.motions)
+        } else {
+            Vec::new()
+        };
+        let hash = scene_hash(
+            &self.prims,
+            materials,
+            &self.lights,
+            &layout,
+            &light,
+            &motions,
+        );
         let spectral = self
             .prims
             .iter()
@@ -267,13 +289,14 @@ impl<'a> Builder<'a> {
             settings,
             materials: self.materials,
             lights: self.lights,
-            accel: Accel::build(self.prims, self.normals),
+            accel: Accel::build(self.prims, self.normals, &motions),
             warnings: self.warnings,
             light,
             targets,
             layout,
             hash,
             spectral,
+            motion_blur,
         })
     }
 
@@ -302,6 +325,7 @@ impl<'a> Builder<'a> {
                 material,
                 center,
                 radius,
+                ..
             }) => {
                 let m = self.material_id(path, material)?;
                 let sphere = Sphere {
@@ -315,6 +339,7 @@ impl<'a> Builder<'a> {
                 origin,
                 edge_u,
                 edge_v,
+                ..
             }) => {
                 let m = self.material_id(path, material)?;
                 self.push(
@@ -327,6 +352,7 @@ impl<'a> Builder<'a> {
                 material,
                 point,
                 normal,
+                ..
             }) => {
                 let m = self.material_id(path, material)?;
                 let plane = Plane {
@@ -340,6 +366,7 @@ impl<'a> Builder<'a> {
                 center,
                 size,
                 rotate,
+                ..
             }) => {
                 let m = self.material_id(path, material)?;
                 let size = Vec3A::from(*size);
@@ -363,6 +390,7 @@ impl<'a> Builder<'a> {
                 axis,
                 radius,
                 height,
+                ..
             }) => {
                 let m = self.material_id(path, material)?;
                 let c = Cylinder {
@@ -379,6 +407,7 @@ impl<'a> Builder<'a> {
                 scale,
                 rotate,
                 translate,
+                ..
             }) => {
                 let m = self.material_id(path, material)?;
                 let scale_v = check::finite(&field("scale"), *scale)?;
@@ -421,6 +450,30 @@ impl<'a> Builder<'a> {
                 }
                 self.normals.extend(mesh.normals.unwrap_or_default());
             }
+        }
+        if let Some(m) = s.motion() {
+            let bounds = self
+                .prims
+                .iter()
+                .filter(|p| p.1.object == object)
+                .map(|p| p.0.aabb())
+                .collect::<Option<Vec<_>>>();
+            let Some(bounds) = bounds.and_then(|b| b.into_iter().reduce(|a, b| a.union(&b))) else {
+                return Err(format!(
+                    "{}: an infinite plane cannot move",
+                    field("motion")
+                ));
+            };
+            let translate = check::finite(&field("motion.translate"), m.translate)?;
+            let rotation = rotation(&field("motion.rotate"), m.rotate)?;
+            self.motions.push((
+                object,
+                Motion {
+                    pivot: bounds.center(),
+                    translate,
+                    rotation,
+                },
+            ));
         }
         Ok(())
     }
@@ -609,11 +662,13 @@ fn plane_region(plane: &Plane, centre: Vec3A, side: f32) -> Quad {
     }
 }
 
-/// A bounding sphere for each object with a specular material (exact for spheres).
+/// A bounding sphere for each object with a specular material (exact for static spheres;
+/// over the whole shutter for moving objects).
 /// (Infinite planes are bounded by their lightmap region, `region`.)
 fn specular_targets(
     prims: &[(Shape, PrimInfo)],
     materials: &[Material],
+    motions: &[(u32, Motion)],
     region: impl Fn(&Plane) -> Quad,
 ) -> Vec<Sphere> {
     let mut targets = Vec::new();
@@ -626,7 +681,7 @@ fn specular_targets(
             .count();
         if materials[prims[i].1.material as usize].is_specular() {
             let target = match prims[i].0 {
-                Shape::Sphere(s) => Some(s),
+                Shape::Sphere(s) if !motions.iter().any(|(o, _)| *o == object) => Some(s),
                 Shape::Plane(p) => {
                     let q = region(&p);
                     Some(Sphere {
@@ -638,6 +693,10 @@ fn specular_targets(
                     .iter()
                     .filter_map(|p| p.0.aabb())
                     .reduce(|a, b| a.union(&b))
+                    .map(|b| match motions.iter().find(|(o, _)| *o == object) {
+                        Some((_, m)) => m.swept(&b),
+                        None => b,
+                    })
                     .map(|b| Sphere {
                         center: b.center(),
                         radius: 0.5 * b.diagonal().length() * (1.0 + 1e-5),
@@ -662,14 +721,15 @@ impl std::fmt::Write for Fnv {
     }
 }
 
-/// Hash of what a lightmap depends on: every primitive, material, light, the layout and the
-/// photons' depth cap.
+/// Hash of what a lightmap depends on: every primitive, material, light, the layout, the
+/// photons' depth cap and the motions.
 fn scene_hash(
     prims: &[(Shape, PrimInfo)],
     materials: &[Material],
     lights: &[Light],
     layout: &Layout,
     light: &LightSettings,
+    motions: &[(u32, Motion)],
 ) -> u64 {
     use std::fmt::Write;
     let mut h = Fnv(0xcbf2_9ce4_8422_2325);
@@ -678,7 +738,7 @@ fn scene_hash(
     }
     let _ = write!(
         h,
-        "{materials:?}{lights:?}{}{}",
+        "{materials:?}{lights:?}{}{}{motions:?}",
         layout.texel_size, light.max_depth
     );
     for p in &layout.patches {

@@ -128,6 +128,9 @@ pub struct CameraFile {
     pub up: Triple,
     /// Full horizontal field of view in degrees, across the film's width.
     pub fov: f32,
+    /// Shutter interval [open, close] in seconds (default [0, 0]: no motion blur). Objects with
+    /// a `motion` move through it; every eye sample and photon gets a time in it.
+    pub shutter: Option<[f32; 2]>,
     /// Thin lens: lens radius in metres (0 gives a pinhole).
     pub aperture: Option<f32>,
     /// Thin lens: distance in metres of the plane in focus, along the view axis (default: the
@@ -304,6 +307,9 @@ pub struct SphereShape {
     pub center: Triple,
     /// Radius (m).
     pub radius: f32,
+    /// Rigid motion over the shutter (none: static).
+    #[serde(default)]
+    pub motion: Option<MotionFile>,
 }
 
 /// A parallelogram; its normal is along `edge_u x edge_v`.
@@ -318,6 +324,9 @@ pub struct QuadShape {
     pub edge_u: Triple,
     /// Second edge (m).
     pub edge_v: Triple,
+    /// Rigid motion over the shutter (none: static).
+    #[serde(default)]
+    pub motion: Option<MotionFile>,
 }
 
 /// An infinite plane.
@@ -330,6 +339,9 @@ pub struct PlaneShape {
     pub point: Triple,
     /// Normal.
     pub normal: Triple,
+    /// Rigid motion over the shutter (none: static).
+    #[serde(default)]
+    pub motion: Option<MotionFile>,
 }
 
 /// A box, rotated about its centre.
@@ -345,6 +357,9 @@ pub struct BoxShape {
     /// Rotation in degrees about x, then y, then z.
     #[serde(default)]
     pub rotate: Triple,
+    /// Rigid motion over the shutter (none: static).
+    #[serde(default)]
+    pub motion: Option<MotionFile>,
 }
 
 /// An open cylinder (a tube without caps).
@@ -362,6 +377,9 @@ pub struct CylinderShape {
     pub radius: f32,
     /// Height along the axis (m).
     pub height: f32,
+    /// Rigid motion over the shutter (none: static).
+    #[serde(default)]
+    pub motion: Option<MotionFile>,
 }
 
 /// A triangle mesh from an OBJ file.
@@ -381,6 +399,35 @@ pub struct MeshShape {
     /// Translation (m) (applied last).
     #[serde(default)]
     pub translate: Triple,
+    /// Rigid motion over the shutter (none: static).
+    #[serde(default)]
+    pub motion: Option<MotionFile>,
+}
+
+/// A shape's rigid motion from shutter open to shutter close, about its bounding-box centre.
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct MotionFile {
+    /// Displacement (m) over the shutter.
+    #[serde(default)]
+    pub translate: Triple,
+    /// Rotation (degrees about x, then y, then z) over the shutter.
+    #[serde(default)]
+    pub rotate: Triple,
+}
+
+impl ShapeFile {
+    /// The shape's motion, if it moves.
+    pub fn motion(&self) -> Option<&MotionFile> {
+        match self {
+            ShapeFile::Sphere(s) => s.motion.as_ref(),
+            ShapeFile::Quad(s) => s.motion.as_ref(),
+            ShapeFile::Plane(s) => s.motion.as_ref(),
+            ShapeFile::Box(s) => s.motion.as_ref(),
+            ShapeFile::Cylinder(s) => s.motion.as_ref(),
+            ShapeFile::Mesh(s) => s.motion.as_ref(),
+        }
+    }
 }
 
 /// Finds the entry and key of a deserialisation error that serde reported without a precise

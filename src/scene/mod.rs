@@ -45,4 +45,7 @@ pub struct Scene {
     /// True when some shape's material disperses: then every path carries a sampled
     /// wavelength. Otherwise everything stays RGB and pays nothing.
     pub spectral: bool,
+    /// True when the shutter is open for a while and some object moves: then every path and
+    /// photon carries a time in the shutter.
+    pub motion_blur: bool,
 }
