@@ -1,5 +1,6 @@
 //! Arbitrary output variables: per-pixel buffers of the primary hits (what each pixel sees
-//! first), for masks in error metrics and for debugging scenes.
+//! first, through the lens centre at shutter open), for masks in error metrics and for debugging
+//! scenes.
 
 use crate::error::{Error, Result};
 use crate::image_io::{self, Image};
