@@ -9,6 +9,7 @@ mod cylinder;
 mod offset;
 mod plane;
 mod quad;
+mod sdf;
 mod sphere;
 mod triangle;
 
@@ -17,6 +18,7 @@ pub use cylinder::Cylinder;
 pub use offset::offset_origin;
 pub use plane::Plane;
 pub use quad::Quad;
+pub use sdf::{EPSILON as SDF_EPSILON, MAX_STEPS as SDF_MAX_STEPS, SdfNode, SdfTree};
 pub use sphere::Sphere;
 pub use triangle::{RayShear, Triangle};
 
@@ -38,6 +40,8 @@ pub enum Shape {
     Box(OrientedBox),
     /// An open cylinder (a tube without caps).
     Cylinder(Cylinder),
+    /// A signed distance field, found by sphere tracing (trees live as long as the program).
+    Sdf(&'static SdfTree),
 }
 
 impl Shape {
@@ -51,6 +55,7 @@ impl Shape {
             Shape::Plane(s) => s.intersect(ray),
             Shape::Box(s) => s.intersect(ray),
             Shape::Cylinder(s) => s.intersect(ray),
+            Shape::Sdf(s) => s.intersect(ray),
         }
     }
 
@@ -63,6 +68,7 @@ impl Shape {
             Shape::Plane(_) => None,
             Shape::Box(s) => Some(s.aabb()),
             Shape::Cylinder(s) => Some(s.aabb()),
+            Shape::Sdf(s) => s.bounds,
         }
     }
 
@@ -76,10 +82,11 @@ impl Shape {
             Shape::Plane(s) => s.normal,
             Shape::Box(s) => s.normal(p),
             Shape::Cylinder(s) => s.normal(p),
+            Shape::Sdf(s) => s.normal(p),
         }
     }
 
-    /// Surface area in m^2 (infinite for planes).
+    /// Surface area in m^2 (infinite for planes, unknown (NaN) for distance fields).
     pub fn area(&self) -> f32 {
         match self {
             Shape::Triangle(s) => s.area(),
@@ -88,6 +95,7 @@ impl Shape {
             Shape::Plane(_) => f32::INFINITY,
             Shape::Box(s) => s.area(),
             Shape::Cylinder(s) => s.area(),
+            Shape::Sdf(_) => f32::NAN,
         }
     }
 }

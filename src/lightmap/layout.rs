@@ -118,7 +118,8 @@ impl Layout {
                 .iter()
                 .take_while(|p| p.1.object == object)
                 .count();
-            if !is_diffuse(prims[i].1.material) {
+            // distance fields have no parameterisation yet: they receive no lightmap
+            if !is_diffuse(prims[i].1.material) || matches!(prims[i].0, Shape::Sdf(_)) {
                 i = end;
                 continue;
             }
@@ -181,6 +182,7 @@ impl Layout {
                     c.area(),
                     None,
                 ),
+                Shape::Sdf(_) => {}
                 Shape::Triangle(_) => {
                     let count = (end - i) as u32;
                     let mean_area =
@@ -262,6 +264,7 @@ impl Layout {
         }
         let base = info.patch as usize;
         let (offset, u, v) = match shape {
+            Shape::Sdf(_) => return None,
             Shape::Quad(q) => {
                 let (a, b) = quad_coords(q, p);
                 (0, a, b)

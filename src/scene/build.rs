@@ -12,7 +12,7 @@ const DEFAULT_TEXELS_PER_DIAGONAL: f32 = 1500.0;
 
 /// Most texels a scene's lightmaps may have (about 40 bytes each while rendering).
 const MAX_TEXELS: usize = 6 << 20;
-use crate::geometry::{Cylinder, OrientedBox, Plane, Quad, Shape, Sphere};
+use crate::geometry::{Cylinder, OrientedBox, Plane, Quad, SdfNode, SdfTree, Shape, Sphere};
 use glam::{Quat, Vec3A};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -401,6 +401,17 @@ impl<'a> Builder<'a> {
                 };
                 self.push(Shape::Cylinder(c), m, object);
             }
+            ShapeFile::Sdf(f::SdfShape { material, sdf, .. }) => {
+                let m = self.material_id(path, material)?;
+                let mut nodes = Vec::new();
+                let root = sdf_node(&field("sdf"), sdf, &mut nodes)?;
+                let tree = SdfTree::new(nodes, root);
+                if matches!(self.materials[m as usize], Material::Diffuse { .. }) {
+                    self.warnings.push(format!("{path}: diffuse distance fields receive no lightmap yet (no caustics land on them)"));
+                }
+                // trees are small and live for the whole run; leaking them keeps Shape plain data
+                self.push(Shape::Sdf(Box::leak(Box::new(tree))), m, object);
+            }
             ShapeFile::Mesh(f::MeshShape {
                 material,
                 file,
@@ -745,6 +756,230 @@ fn scene_hash(
         let _ = write!(h, "{:?}", p.mapping);
     }
     h.0
+}
+
+
+/// Compiles a distance-field expression into `nodes`, checking every number; returns the index
+/// of its root.
+fn sdf_node(path: &str, f: &f::SdfFile, nodes: &mut Vec<SdfNode>) -> Checked<usize> {
+    use f::SdfFile as F;
+    let field = |name: &str| format!("{path}.{name}");
+    let pos = |name: &str, x: f32| check::positive(&field(name), x);
+    let child =
+        |name: &str, c: &f::SdfFile, nodes: &mut Vec<SdfNode>| sdf_node(&field(name), c, nodes);
+    let node = match f {
+        F::Sphere { radius } => SdfNode::Sphere {
+            radius: pos("radius", *radius)?,
+        },
+        F::Box { size } => SdfNode::Box {
+            half: positive3(&field("size"), *size)? * 0.5,
+        },
+        F::RoundBox { size, radius } => {
+            let (half, r) = (
+                positive3(&field("size"), *size)? * 0.5,
+                pos("radius", *radius)?,
+            );
+            if r >= half.min_element() {
+                return Err(format!(
+                    "{}: expected less than half the smallest size, got {r}",
+                    field("radius")
+                ));
+            }
+            SdfNode::RoundBox {
+                half: half - Vec3A::splat(r),
+                radius: r,
+            }
+        }
+        F::Torus { major, minor } => SdfNode::Torus {
+            major: pos("major", *major)?,
+            minor: pos("minor", *minor)?,
+        },
+        F::Cylinder { radius } => SdfNode::Cylinder {
+            radius: pos("radius", *radius)?,
+        },
+        F::CappedCylinder { radius, height } => SdfNode::CappedCylinder {
+            radius: pos("radius", *radius)?,
+            half_height: pos("height", *height)? * 0.5,
+        },
+        F::Cone { angle, height } => SdfNode::Cone {
+            angle: check::angle(&field("angle"), *angle, 89.0)?,
+            height: pos("height", *height)?,
+        },
+        F::Plane { normal, offset } => {
+            let o = *offset;
+            if !o.is_finite() {
+                return Err(format!(
+                    "{}: expected a finite number, got {o}",
+                    field("offset")
+                ));
+            }
+            SdfNode::Plane {
+                normal: check::direction(&field("normal"), *normal)?,
+                offset: o,
+            }
+        }
+        F::Capsule { a, b, radius } => SdfNode::Capsule {
+            a: check::finite(&field("a"), *a)?,
+            b: check::finite(&field("b"), *b)?,
+            radius: pos("radius", *radius)?,
+        },
+        F::Union { of } | F::Intersection { of } | F::SmoothUnion { of, .. } => {
+            if of.is_empty() {
+                return Err(format!("{}: expected at least one field", field("of")));
+            }
+            let k = match f {
+                F::SmoothUnion { radius, .. } => Some(pos("radius", *radius)?),
+                _ => None,
+            };
+            let mut acc = child("of[0]", &of[0], nodes)?;
+            for (i, g) in of.iter().enumerate().skip(1) {
+                let next = child(&format!("of[{i}]"), g, nodes)?;
+                nodes.push(match (f, k) {
+                    (F::Intersection { .. }, _) => SdfNode::Intersection(acc, next),
+                    (_, Some(k)) => SdfNode::SmoothUnion(acc, next, k),
+                    _ => SdfNode::Union(acc, next),
+                });
+                acc = nodes.len() - 1;
+            }
+            return Ok(acc);
+        }
+        F::Subtraction { from, remove } => {
+            let (a, b) = (child("from", from, nodes)?, child("remove", remove, nodes)?);
+            SdfNode::Subtraction(a, b)
+        }
+        F::Translate { offset, child: c } => {
+            let t = check::finite(&field("offset"), *offset)?;
+            transform(
+                child("child", c, nodes)?,
+                glam::Affine3A::from_translation(t.into()),
+            )
+        }
+        F::Rotate { degrees, child: c } => {
+            let q = rotation(&field("degrees"), *degrees)?;
+            transform(child("child", c, nodes)?, glam::Affine3A::from_quat(q))
+        }
+        F::Scale { factor, child: c } => {
+            let s = check::finite(&field("factor"), *factor)?;
+            if s.abs().min_element() == 0.0 {
+                return Err(format!(
+                    "{}: expected 3 non-zero numbers, got {:?}",
+                    field("factor"),
+                    s.to_array()
+                ));
+            }
+            transform(
+                child("child", c, nodes)?,
+                glam::Affine3A::from_scale(s.into()),
+            )
+        }
+        F::Affine { matrix, child: c } => {
+            let m = glam::Mat3A::from_cols(
+                Vec3A::new(matrix[0][0], matrix[1][0], matrix[2][0]),
+                Vec3A::new(matrix[0][1], matrix[1][1], matrix[2][1]),
+                Vec3A::new(matrix[0][2], matrix[1][2], matrix[2][2]),
+            );
+            let t = Vec3A::new(matrix[0][3], matrix[1][3], matrix[2][3]);
+            if !(m.is_finite() && t.is_finite()) || m.determinant().abs() < 1e-9 {
+                return Err(format!(
+                    "{}: expected finite numbers forming an invertible map",
+                    field("matrix")
+                ));
+            }
+            transform(
+                child("child", c, nodes)?,
+                glam::Affine3A {
+                    matrix3: m,
+                    translation: t,
+                },
+            )
+        }
+        F::Repeat {
+            period,
+            count,
+            child: c,
+        } => {
+            let p = Vec3A::from(*period);
+            if !(p.is_finite() && p.min_element() >= 0.0 && p.max_element() > 0.0) {
+                return Err(format!(
+                    "{}: expected 3 numbers >= 0, not all 0, got {:?}",
+                    field("period"),
+                    p.to_array()
+                ));
+            }
+            SdfNode::Repeat {
+                child: child("child", c, nodes)?,
+                period: p,
+                count: *count,
+            }
+        }
+        F::Displace {
+            amplitude,
+            frequency,
+            child: c,
+        } => {
+            let (a, fq) = (*amplitude, *frequency);
+            if !(a.is_finite() && fq.is_finite()) {
+                return Err(format!("{path}: expected finite amplitude and frequency"));
+            }
+            SdfNode::Displace {
+                child: child("child", c, nodes)?,
+                amplitude: a,
+                frequency: fq,
+            }
+        }
+        F::Twist { rate, child: c } | F::Bend { rate, child: c } => {
+            if !rate.is_finite() {
+                return Err(format!(
+                    "{}: expected a finite number, got {rate}",
+                    field("rate")
+                ));
+            }
+            let (i, r) = (child("child", c, nodes)?, rate.to_radians());
+            if matches!(f, F::Twist { .. }) {
+                SdfNode::Twist { child: i, rate: r }
+            } else {
+                SdfNode::Bend { child: i, rate: r }
+            }
+        }
+    };
+    nodes.push(node);
+    Ok(nodes.len() - 1)
+}
+
+/// Three positive numbers.
+fn positive3(path: &str, v: Triple) -> Checked<Vec3A> {
+    let v = Vec3A::from(v);
+    if v.is_finite() && v.min_element() > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{path}: expected 3 positive numbers, got {:?}",
+            v.to_array()
+        ))
+    }
+}
+
+/// The child moved by `to_world`, valued through the inverse and scaled to stay a distance
+/// bound: by 1 / (the inverse's largest stretch, bounded by its Frobenius norm; exact for
+/// rigid maps and uniform scales).
+fn transform(child: usize, to_world: glam::Affine3A) -> SdfNode {
+    let inverse = to_world.inverse();
+    let l = inverse.matrix3;
+    let cols = [l.x_axis.length(), l.y_axis.length(), l.z_axis.length()];
+    let uniform = (cols[0] - cols[1]).abs() < 1e-6 * cols[0]
+        && (cols[1] - cols[2]).abs() < 1e-6 * cols[0]
+        && (l.transpose() * l - glam::Mat3A::from_diagonal(glam::Vec3::splat(cols[0] * cols[0])))
+            .abs_diff_eq(glam::Mat3A::ZERO, 1e-5 * cols[0] * cols[0]);
+    let stretch = if uniform {
+        cols[0]
+    } else {
+        cols.iter().map(|c| c * c).sum::<f32>().sqrt()
+    };
+    SdfNode::Transform {
+        child,
+        inverse,
+        scale: 1.0 / stretch,
+    }
 }
 
 #[cfg(test)]

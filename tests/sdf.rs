@@ -1,0 +1,280 @@
+//! Distance fields: sphere tracing against analytic answers, CSG identities, termination on
+//! parallel and grazing rays, no stepping through thin warped walls, caustics like the
+//! analytic shape's.
+
+mod common;
+
+use arvo::geometry::{SdfNode, SdfTree, Shape, Sphere};
+use common::{render, scene};
+use glam::Vec3A;
+use obvhs::ray::Ray;
+use rand::{RngExt, SeedableRng, rngs::SmallRng};
+
+fn rays(n: usize, seed: u64) -> Vec<Ray> {
+    let mut rng = SmallRng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let o = Vec3A::new(
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-2.0..2.0),
+                3.0,
+            );
+            let target = Vec3A::new(
+                rng.random_range(-1.2..1.2),
+                rng.random_range(-1.2..1.2),
+                rng.random_range(-0.5..0.5),
+            );
+            Ray::new(o, (target - o).normalize(), 0.0, f32::INFINITY)
+        })
+        .collect()
+}
+
+#[test]
+fn sdf_sphere_hits_where_the_analytic_sphere_does() {
+    let sdf = SdfTree::new(vec![SdfNode::Sphere { radius: 0.8 }], 0);
+    let exact = Shape::Sphere(Sphere {
+        center: Vec3A::ZERO,
+        radius: 0.8,
+    });
+    let shear = arvo::geometry::RayShear::new(&rays(1, 0)[0]);
+    let mut hits = 0;
+    for r in rays(20_000, 1) {
+        let (a, b) = (sdf.intersect(&r), exact.intersect(&r, &shear));
+        assert_eq!(
+            a.is_finite(),
+            b.is_finite(),
+            "one hits, the other misses: {a} vs {b}"
+        );
+        if b.is_finite() {
+            hits += 1;
+            assert!((a - b).abs() <= 1e-4 * b, "{a} vs {b}");
+            // from inside (refraction), the exit point too
+            let inside = Ray::new(
+                r.origin + r.direction * (b + 1e-3),
+                r.direction,
+                0.0,
+                f32::INFINITY,
+            );
+            let (ai, bi) = (sdf.intersect(&inside), exact.intersect(&inside, &shear));
+            assert!((ai - bi).abs() <= 1e-4 * (b + bi), "exit {ai} vs {bi}");
+        }
+    }
+    assert!(hits > 5000);
+}
+
+const GLASS_BALL: &str = r#"
+[render]
+width = 64
+height = 48
+spp = 16
+[lightmap]
+texel_size = 0.02
+[camera]
+position = [0.0, 1.5, 3.0]
+look_at = [0.0, 0.4, 0.0]
+fov = 40.0
+[materials.floor]
+type = "diffuse"
+albedo = [0.8, 0.8, 0.8]
+[materials.glass]
+type = "dielectric"
+ior = 1.5
+[[shapes]]
+type = "quad"
+material = "floor"
+origin = [-2.0, 0.0, 2.0]
+edge_u = [4.0, 0.0, 0.0]
+edge_v = [0.0, 0.0, -4.0]
+[[lights]]
+type = "point"
+position = [-0.5, 2.5, 0.5]
+intensity = [6.0, 6.0, 6.0]
+"#;
+
+fn ball(analytic: bool) -> String {
+    let shape = if analytic {
+        "[[shapes]]\ntype = \"sphere\"\nmaterial = \"glass\"\ncenter = [0.0, 0.5, 0.0]\nradius = 0.5"
+    } else {
+        "[[shapes]]\ntype = \"sdf\"\nmaterial = \"glass\"\nsdf = { op = \"translate\", offset = [0.0, 0.5, 0.0], child = { op = \"sphere\", radius = 0.5 } }"
+    };
+    format!("{GLASS_BALL}{shape}\n")
+}
+
+#[test]
+fn sdf_glass_ball_renders_and_casts_the_analytic_balls_caustic() {
+    let (a, b) = (scene(&ball(true)), scene(&ball(false)));
+    let m = arvo::metrics::compare(&render(&b), &render(&a), None);
+    assert!(
+        m.relmse < 1e-3 && (m.mean_ratio - 1.0).abs() < 1e-3,
+        "{m:?}"
+    );
+    let shoot = |s: &arvo::scene::Scene| {
+        arvo::light_pass::run(
+            s,
+            &arvo::light_pass::LightPassOptions {
+                photons: 1_000_000,
+                seed: 3,
+                shard: (0, 1),
+            },
+            &|| {},
+        )
+        .0
+    };
+    let (la, lb) = (shoot(&a), shoot(&b));
+    let (ea, eb) = (
+        la.irradiance(&a.layout.areas),
+        lb.irradiance(&b.layout.areas),
+    );
+    let flux = |e: &[Vec3A], s: &arvo::scene::Scene| {
+        e.iter()
+            .zip(&s.layout.areas)
+            .map(|(v, &ar)| v.x as f64 * ar as f64)
+            .sum::<f64>()
+    };
+    assert!((flux(&eb, &b) / flux(&ea, &a) - 1.0).abs() < 0.01);
+    // texel by texel, within the photon noise: relative L2 difference of the caustic
+    let (num, den) = ea.iter().zip(&eb).fold((0.0, 0.0), |(n, d), (x, y)| {
+        (n + ((x.x - y.x) as f64).powi(2), d + (x.x as f64).powi(2))
+    });
+    assert!(
+        (num / den).sqrt() < 0.05,
+        "lightmaps differ by {:.3} (relative L2)",
+        (num / den).sqrt()
+    );
+}
+
+fn tree(nodes: Vec<SdfNode>) -> SdfTree {
+    let root = nodes.len() - 1;
+    SdfTree::new(nodes, root)
+}
+
+#[test]
+fn csg_identities_hold() {
+    let s = |r: f32| SdfNode::Sphere { radius: r };
+    let a = tree(vec![s(0.7)]);
+    let union = tree(vec![s(0.7), s(0.7), SdfNode::Union(0, 1)]);
+    let minus = tree(vec![s(0.7), s(0.7), SdfNode::Subtraction(0, 1)]);
+    let half = tree(vec![
+        s(0.7),
+        SdfNode::Plane {
+            normal: Vec3A::Y,
+            offset: 0.0,
+        },
+        SdfNode::Intersection(0, 1),
+    ]);
+    for r in rays(5000, 4) {
+        assert_eq!(union.intersect(&r), a.intersect(&r), "A union A is A");
+        assert!(minus.intersect(&r).is_infinite(), "A minus A is empty");
+        let t = half.intersect(&r);
+        if t.is_finite() {
+            let p = r.origin + r.direction * t;
+            assert!(
+                p.y <= 1e-4 && p.length() <= 0.7 + 1e-4,
+                "clipped hit at {p}"
+            );
+        }
+        // from above, rays aimed into the lower half of the sphere meet the cut face at y = 0
+        let down = Ray::new(
+            Vec3A::new(r.origin.x * 0.1, 2.0, r.origin.y * 0.1),
+            Vec3A::NEG_Y,
+            0.0,
+            f32::INFINITY,
+        );
+        if (down.origin.x.powi(2) + down.origin.z.powi(2)).sqrt() < 0.6 {
+            assert!((half.intersect(&down) - 2.0).abs() < 1e-4);
+        }
+    }
+}
+
+#[test]
+fn parallel_and_grazing_rays_terminate_without_nan() {
+    let plane = tree(vec![SdfNode::Plane {
+        normal: Vec3A::Y,
+        offset: 0.0,
+    }]);
+    let parallel = Ray::new(Vec3A::new(0.0, 1e-3, 0.0), Vec3A::X, 0.0, f32::INFINITY);
+    let t = plane.intersect(&parallel);
+    assert!(!t.is_nan() && t.is_infinite());
+    let torus = tree(vec![SdfNode::Torus {
+        major: 1.0,
+        minor: 0.25,
+    }]);
+    for k in 0..2000 {
+        // rays skimming the top of the tube, just above and just below y = 0.25
+        let y = 0.25 + (k as f32 - 1000.0) * 2e-6;
+        let r = Ray::new(
+            Vec3A::new(-3.0, y, (k % 7) as f32 * 0.1),
+            Vec3A::X,
+            0.0,
+            f32::INFINITY,
+        );
+        let t = torus.intersect(&r);
+        assert!(!t.is_nan());
+        if t.is_finite() {
+            assert!(torus.eval(r.origin + r.direction * t).abs() < 1e-4);
+        }
+    }
+}
+
+/// The first sign change of the field along `r` by tiny fixed steps (brute force).
+fn brute_first_hit(t: &SdfTree, r: &Ray, end: f32) -> Option<f32> {
+    let step = 2e-4;
+    let mut prev = t.eval(r.origin);
+    let mut s = 0.0;
+    while s < end {
+        s += step;
+        let v = t.eval(r.origin + r.direction * s);
+        if (v < 0.0) != (prev < 0.0) {
+            return Some(s);
+        }
+        prev = v;
+    }
+    None
+}
+
+#[test]
+fn twisted_and_bent_thin_walls_are_never_stepped_through() {
+    // a 1 cm wall, strongly twisted about y and bent along x
+    let wall = || {
+        vec![SdfNode::Box {
+            half: Vec3A::new(0.6, 0.6, 0.005),
+        }]
+    };
+    let mut twisted = wall();
+    twisted.push(SdfNode::Twist {
+        child: 0,
+        rate: 2.5,
+    });
+    let mut bent = wall();
+    bent.push(SdfNode::Bend {
+        child: 0,
+        rate: 1.2,
+    });
+    let mut rng = SmallRng::seed_from_u64(5);
+    for t in [tree(twisted), tree(bent)] {
+        let mut crossings = 0;
+        for _ in 0..600 {
+            let o = Vec3A::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                2.0,
+            );
+            let target = Vec3A::new(
+                rng.random_range(-0.6..0.6),
+                rng.random_range(-0.6..0.6),
+                rng.random_range(-0.3..0.3),
+            );
+            let r = Ray::new(o, (target - o).normalize(), 0.0, f32::INFINITY);
+            if let Some(first) = brute_first_hit(&t, &r, 4.0) {
+                crossings += 1;
+                let got = t.intersect(&r);
+                assert!(
+                    got <= first + 1e-3,
+                    "stepped through the wall: traced {got}, first crossing {first}"
+                );
+                assert!(got >= first - 2e-3, "hit before the wall: {got} vs {first}");
+            }
+        }
+        assert!(crossings > 100);
+    }
+}
