@@ -758,7 +758,6 @@ fn scene_hash(
     h.0
 }
 
-
 /// Compiles a distance-field expression into `nodes`, checking every number; returns the index
 /// of its root.
 fn sdf_node(path: &str, f: &f::SdfFile, nodes: &mut Vec<SdfNode>) -> Checked<usize> {
