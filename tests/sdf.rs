@@ -278,3 +278,88 @@ fn twisted_and_bent_thin_walls_are_never_stepped_through() {
         assert!(crossings > 100);
     }
 }
+
+#[test]
+fn a_diffuse_distance_field_receives_the_analytic_caustic() {
+    // the pass-through case: a sphere of index 1.0 between a point light and a diffuse SDF slab
+    let text = r#"
+[lightmap]
+texel_size = 0.1
+[camera]
+position = [0.0, 1.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+[materials.floor]
+type = "diffuse"
+albedo = [0.5, 0.5, 0.5]
+[materials.air_glass]
+type = "dielectric"
+ior = 1.0
+[[shapes]]
+type = "sdf"
+material = "floor"
+sdf = { op = "translate", offset = [0.0, -0.05, 0.0], child = { op = "box", size = [2.0, 0.1, 2.0] } }
+[[shapes]]
+type = "sphere"
+material = "air_glass"
+center = [0.0, 1.0, 0.0]
+radius = 0.5
+[[lights]]
+type = "point"
+position = [0.0, 2.0, 0.0]
+intensity = [3.0, 3.0, 3.0]
+"#;
+    let s = scene(text);
+    let (lm, _) = arvo::light_pass::run(
+        &s,
+        &arvo::light_pass::LightPassOptions {
+            photons: 1 << 20,
+            seed: 6,
+            shard: (0, 1),
+        },
+        &|| {},
+    );
+    let e = lm.irradiance(&s.layout.areas);
+    // the +y chart (face 2) spans z (u) and x (v) over the (padded) bounds, about [-1, 1]
+    let p = &s.layout.patches[2];
+    assert!(p.surface.contains("+y chart"), "{}", p.surface);
+    let arvo::lightmap::Mapping::Grid { w, h } = p.mapping else {
+        panic!()
+    };
+    let (du, dv) = (2.0 / w as f32, 2.0 / h as f32);
+    let want = |x: f32, z: f32| 3.0 * 2.0 / (x * x + z * z + 4.0).powf(1.5);
+    let r_max = 2.0 * 30f32.to_radians().tan() * 0.999;
+    let (mut n, mut z2) = (0, 0.0);
+    for j in 0..h {
+        for i in 0..w {
+            let (z0, x0) = (-1.0 + i as f32 * du, -1.0 + j as f32 * dv);
+            if [(x0, z0), (x0 + dv, z0), (x0, z0 + du), (x0 + dv, z0 + du)]
+                .iter()
+                .any(|(x, z)| (x * x + z * z).sqrt() >= r_max)
+            {
+                continue;
+            }
+            let k = 16;
+            let expected = (0..k * k)
+                .map(|q| {
+                    want(
+                        x0 + dv * ((q / k) as f32 + 0.5) / k as f32,
+                        z0 + du * ((q % k) as f32 + 0.5) / k as f32,
+                    )
+                })
+                .sum::<f32>()
+                / (k * k) as f32;
+            let t = p.first + (j * w + i) as usize;
+            let sigma = expected / (lm.counts[t] as f32).sqrt();
+            let z = (e[t].x - expected) / sigma;
+            assert!(z.abs() < 5.0, "texel ({i}, {j}): {} vs {expected}", e[t].x);
+            z2 += z * z;
+            n += 1;
+        }
+    }
+    assert!(
+        n > 200 && (0.7..1.4).contains(&(z2 / n as f32)),
+        "{n} texels, mean squared z {}",
+        z2 / n as f32
+    );
+}

@@ -68,7 +68,7 @@ pub struct SdfTree {
     pub nodes: Vec<SdfNode>,
     /// Index of the root node.
     pub root: usize,
-    /// Bounds of the surface, if bounded.
+    /// Bounds of the surface (slightly padded), if bounded.
     pub bounds: Option<Aabb>,
 }
 
@@ -87,7 +87,11 @@ impl SdfTree {
             root,
             bounds: None,
         };
-        t.bounds = t.node_bounds(root);
+        // padded, so a ray never starts its march on a surface lying on the bounds
+        t.bounds = t.node_bounds(root).map(|b| {
+            let pad = Vec3A::splat(1e-4 * b.diagonal().length() + 1e-6);
+            Aabb::new(b.min - pad, b.max + pad)
+        });
         t
     }
 

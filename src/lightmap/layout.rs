@@ -8,6 +8,7 @@ use crate::accel::PrimInfo;
 use crate::geometry::{Quad, Shape};
 use crate::sampling::to_frame;
 use glam::Vec3A;
+use obvhs::aabb::Aabb;
 
 /// `PrimInfo::patch` of a primitive that receives no lightmap (specular, emitter).
 pub const NO_PATCH: u32 = u32::MAX;
@@ -118,8 +119,9 @@ impl Layout {
                 .iter()
                 .take_while(|p| p.1.object == object)
                 .count();
-            // distance fields have no parameterisation yet: they receive no lightmap
-            if !is_diffuse(prims[i].1.material) || matches!(prims[i].0, Shape::Sdf(_)) {
+            // unbounded distance fields have no chart: they receive no lightmap
+            let unbounded_sdf = matches!(prims[i].0, Shape::Sdf(t) if t.bounds.is_none());
+            if !is_diffuse(prims[i].1.material) || unbounded_sdf {
                 i = end;
                 continue;
             }
@@ -182,6 +184,24 @@ impl Layout {
                     c.area(),
                     None,
                 ),
+                // (unbounded fields were skipped above)
+                Shape::Sdf(t) if let Some(b) = t.bounds => {
+                    for (f, face) in CUBE_FACES.iter().enumerate() {
+                        let chart = SdfChart::new(&b, f, &side);
+                        let first = layout.areas.len();
+                        layout.areas.extend(chart.areas(t, &b));
+                        let mapping = Mapping::Grid {
+                            w: chart.w,
+                            h: chart.h,
+                        };
+                        layout.patches.push(Patch {
+                            surface: format!("{name} distance field, {face} chart"),
+                            mapping,
+                            first,
+                            region: None,
+                        });
+                    }
+                }
                 Shape::Sdf(_) => {}
                 Shape::Triangle(_) => {
                     let count = (end - i) as u32;
@@ -264,7 +284,13 @@ impl Layout {
         }
         let base = info.patch as usize;
         let (offset, u, v) = match shape {
-            Shape::Sdf(_) => return None,
+            Shape::Sdf(t) => {
+                let b = t.bounds?;
+                let (face, _, _) = cube_coords(t.normal(p));
+                let (a1, a2) = face_axes(face / 2);
+                let (e, lo) = (b.max - b.min, b.min);
+                (face, (p[a1] - lo[a1]) / e[a1], (p[a2] - lo[a2]) / e[a2])
+            }
             Shape::Quad(q) => {
                 let (a, b) = quad_coords(q, p);
                 (0, a, b)
@@ -304,7 +330,7 @@ impl Layout {
             }
         };
         let sides = match shape {
-            Shape::Sphere(_) | Shape::Box(_) => 6,
+            Shape::Sphere(_) | Shape::Box(_) | Shape::Sdf(_) => 6,
             _ => 1,
         };
         Some((base + offset + if front { 0 } else { sides }, u, v))
@@ -342,6 +368,63 @@ impl Layout {
         let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;
         let bottom = at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx;
         top * (1.0 - ty) + bottom * ty
+    }
+}
+
+/// One of a distance field's six charts: the face of its bounds that the surface points whose
+/// normal leans most toward that face's axis project onto. Texel areas are measured by casting
+/// 3 x 3 rays per texel from the face onto the surface: each hit whose normal picks this chart
+/// adds its share of the texel's projected area over the normal's cosine to the axis.
+struct SdfChart {
+    face: usize,
+    w: u32,
+    h: u32,
+}
+
+impl SdfChart {
+    fn new(b: &Aabb, face: usize, side: &impl Fn(f32) -> u32) -> Self {
+        let (a1, a2) = face_axes(face / 2);
+        let e = b.max - b.min;
+        SdfChart {
+            face,
+            w: side(e[a1]),
+            h: side(e[a2]),
+        }
+    }
+
+    fn areas(&self, t: &crate::geometry::SdfTree, b: &Aabb) -> Vec<f32> {
+        const K: u32 = 3;
+        let (axis, negative) = (self.face / 2, self.face % 2 == 1);
+        let (a1, a2) = face_axes(axis);
+        let e = b.max - b.min;
+        let (du, dv) = (e[a1] / self.w as f32, e[a2] / self.h as f32);
+        let dir = Vec3A::AXES[axis] * if negative { 1.0 } else { -1.0 };
+        let mut out = Vec::with_capacity((self.w * self.h) as usize);
+        for j in 0..self.h {
+            for i in 0..self.w {
+                let mut area = 0.0;
+                for s in 0..K * K {
+                    let mut o = Vec3A::ZERO;
+                    o[a1] = b.min[a1] + (i as f32 + ((s % K) as f32 + 0.5) / K as f32) * du;
+                    o[a2] = b.min[a2] + (j as f32 + ((s / K) as f32 + 0.5) / K as f32) * dv;
+                    o[axis] = if negative {
+                        b.min[axis] - 1e-3
+                    } else {
+                        b.max[axis] + 1e-3
+                    };
+                    let hit = t.intersect(&obvhs::ray::Ray::new(o, dir, 0.0, f32::INFINITY));
+                    if hit.is_finite() {
+                        let n = t.normal(o + dir * hit);
+                        if cube_coords(n).0 == self.face {
+                            area += du * dv / (K * K) as f32 / n[axis].abs().max(1.0 / 3f32.sqrt());
+                        }
+                    }
+                }
+                // a texel no surface point maps to keeps its projected area (nothing lands there)
+                out.push(if area > 0.0 { area } else { du * dv });
+            }
+        }
+        out
     }
 }
 

@@ -406,8 +406,10 @@ impl<'a> Builder<'a> {
                 let mut nodes = Vec::new();
                 let root = sdf_node(&field("sdf"), sdf, &mut nodes)?;
                 let tree = SdfTree::new(nodes, root);
-                if matches!(self.materials[m as usize], Material::Diffuse { .. }) {
-                    self.warnings.push(format!("{path}: diffuse distance fields receive no lightmap yet (no caustics land on them)"));
+                if tree.bounds.is_none()
+                    && matches!(self.materials[m as usize], Material::Diffuse { .. })
+                {
+                    self.warnings.push(format!("{path}: an unbounded diffuse distance field has no lightmap chart: no caustics land on it"));
                 }
                 // trees are small and live for the whole run; leaking them keeps Shape plain data
                 self.push(Shape::Sdf(Box::leak(Box::new(tree))), m, object);
