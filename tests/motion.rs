@@ -117,3 +117,19 @@ fn moving_glass_smears_its_caustic_over_the_shutter() {
     let span = (lit.iter().max().unwrap() - lit.iter().min().unwrap()) as f32 * 8.0 / w as f32;
     assert!(span > 1.0, "the bright caustic spans {span} m");
 }
+
+#[test]
+fn half_turns_and_more_over_the_shutter_are_refused() {
+    let text = strip(0.2, 0.8, 1.0).replace(
+        "motion = { translate = [0.8, 0.0, 0.0] }",
+        "motion = { rotate = [0.0, 200.0, 0.0] }",
+    );
+    let err = arvo::scene::parse(&text, std::path::Path::new("spin.toml"))
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.contains("shapes[0].motion.rotate: expected less than 180 degrees"),
+        "{err}"
+    );
+}

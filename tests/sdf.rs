@@ -363,3 +363,101 @@ intensity = [3.0, 3.0, 3.0]
         z2 / n as f32
     );
 }
+
+#[test]
+fn off_centre_repetition_and_strong_warps_are_never_stepped_through() {
+    let mut rng = SmallRng::seed_from_u64(9);
+    // a capsule reaching a whole period to the side, repeated every 0.3 m along x
+    let repeated = tree(vec![
+        SdfNode::Capsule {
+            a: Vec3A::ZERO,
+            b: Vec3A::new(0.3, 0.0, 0.0),
+            radius: 0.05,
+        },
+        SdfNode::Repeat {
+            child: 0,
+            period: Vec3A::new(0.3, 0.0, 0.0),
+            count: Some([3, 0, 0]),
+        },
+    ]);
+    // a bent long bar, and a sphere twisted about a distant axis
+    let bent = tree(vec![
+        SdfNode::Box {
+            half: Vec3A::new(1.0, 0.05, 0.05),
+        },
+        SdfNode::Bend {
+            child: 0,
+            rate: 0.5,
+        },
+    ]);
+    let twisted = tree(vec![
+        SdfNode::Sphere { radius: 0.2 },
+        SdfNode::Transform {
+            child: 0,
+            inverse: glam::Affine3A::from_translation(glam::Vec3::new(-0.6, 0.0, 0.0)),
+            scale: 1.0,
+        },
+        SdfNode::Twist {
+            child: 1,
+            rate: 3.0,
+        },
+    ]);
+    for t in [repeated, bent, twisted] {
+        let mut crossings = 0;
+        for _ in 0..400 {
+            let o = Vec3A::new(
+                rng.random_range(-1.2..1.2),
+                1.5,
+                rng.random_range(-0.3..0.3),
+            );
+            let target = Vec3A::new(
+                rng.random_range(-1.2..1.2),
+                rng.random_range(-0.6..0.2),
+                rng.random_range(-0.1..0.1),
+            );
+            let r = Ray::new(o, (target - o).normalize(), 0.0, f32::INFINITY);
+            if let Some(first) = brute_first_hit(&t, &r, 4.0) {
+                crossings += 1;
+                let got = t.intersect(&r);
+                assert!(
+                    got <= first + 1e-3 && got >= first - 2e-3,
+                    "traced {got}, first crossing {first}"
+                );
+            }
+        }
+        assert!(crossings > 30, "{crossings}");
+    }
+}
+
+#[test]
+fn degenerate_and_huge_fields_stay_well_behaved() {
+    // a capsule with a == b is a sphere
+    let c = tree(vec![SdfNode::Capsule {
+        a: Vec3A::ZERO,
+        b: Vec3A::ZERO,
+        radius: 0.5,
+    }]);
+    assert!((c.eval(Vec3A::new(2.0, 0.0, 0.0)) - 1.5).abs() < 1e-6);
+    // a union of 5000 spheres evaluates without a deep recursion
+    let blobs: Vec<String> = (0..5000).map(|i| format!("{{ op = \"translate\", offset = [{}, 0.0, 0.0], child = {{ op = \"sphere\", radius = 0.01 }} }}", i as f32 * 0.03)).collect();
+    let text = format!(
+        "{GLASS_BALL}[[shapes]]\ntype = \"sdf\"\nmaterial = \"glass\"\nsdf = {{ op = \"union\", of = [{}] }}\n",
+        blobs.join(", ")
+    );
+    let s = scene(&text);
+    // traced on a 256 KiB stack: a left-deep chain of 5000 unions would overflow it
+    let hit = std::thread::Builder::new()
+        .stack_size(256 << 10)
+        .spawn(move || {
+            s.accel
+                .intersect(
+                    &Ray::new(Vec3A::new(30.0, 3.0, 0.0), Vec3A::NEG_Y, 0.0, f32::INFINITY),
+                    0.0,
+                )
+                .map(|h| h.t)
+        })
+        .unwrap()
+        .join()
+        .unwrap();
+    assert!(hit.is_some_and(|t| (t - 2.99).abs() < 1e-3), "{hit:?}");
+}

@@ -70,6 +70,8 @@ pub struct SdfTree {
     pub root: usize,
     /// Bounds of the surface (slightly padded), if bounded.
     pub bounds: Option<Aabb>,
+    /// Per node, the divisor that keeps its value a distance bound (1 where none is needed).
+    divisors: Vec<f32>,
 }
 
 /// Most sphere-tracing steps of one ray before it counts as a miss.
@@ -83,10 +85,15 @@ impl SdfTree {
     /// A tree over `nodes` with `root`, its bounds computed.
     pub fn new(nodes: Vec<SdfNode>, root: usize) -> Self {
         let mut t = SdfTree {
+            divisors: vec![1.0; nodes.len()],
             nodes,
             root,
             bounds: None,
         };
+        // children come before parents, so each divisor can use its child's bounds
+        for i in 0..t.nodes.len() {
+            t.divisors[i] = t.divisor(i);
+        }
         // padded, so a ray never starts its march on a surface lying on the bounds
         t.bounds = t.node_bounds(root).map(|b| {
             let pad = Vec3A::splat(1e-4 * b.diagonal().length() + 1e-6);
@@ -124,7 +131,12 @@ impl SdfTree {
             SdfNode::Plane { normal, offset } => p.dot(*normal) - offset,
             SdfNode::Capsule { a, b, radius } => {
                 let (pa, ba) = (p - *a, *b - *a);
-                let h = (pa.dot(ba) / ba.dot(ba)).clamp(0.0, 1.0);
+                let len2 = ba.dot(ba);
+                let h = if len2 > 0.0 {
+                    (pa.dot(ba) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
                 (pa - ba * h).length() - radius
             }
             SdfNode::Union(a, b) => self.eval_node(*a, p).min(self.eval_node(*b, p)),
@@ -145,26 +157,39 @@ impl SdfTree {
                 period,
                 count,
             } => {
-                let cell = |x: f32, c: f32, n: Option<u32>| {
+                // the copy in the point's own cell and its neighbours: a child reaching past
+                // half a period, or off-centre, may be nearer in the next cell
+                let cells = |x: f32, c: f32, n: Option<u32>| -> [f32; 3] {
                     if c == 0.0 {
-                        return x;
+                        return [x; 3];
                     }
                     let k = (x / c).round();
-                    let k = match n {
+                    let clamp = |k: f32| match n {
                         Some(n) => k.clamp(-(n as f32), n as f32),
                         None => k,
                     };
-                    x - c * k
+                    [
+                        x - c * clamp(k - 1.0),
+                        x - c * clamp(k),
+                        x - c * clamp(k + 1.0),
+                    ]
                 };
                 let n = |a: usize| count.map(|c| c[a]);
-                self.eval_node(
-                    *child,
-                    Vec3A::new(
-                        cell(p.x, period.x, n(0)),
-                        cell(p.y, period.y, n(1)),
-                        cell(p.z, period.z, n(2)),
-                    ),
-                )
+                let (xs, ys, zs) = (
+                    cells(p.x, period.x, n(0)),
+                    cells(p.y, period.y, n(1)),
+                    cells(p.z, period.z, n(2)),
+                );
+                let axis = |c: f32| if c == 0.0 { 1 } else { 3 };
+                let mut best = f32::INFINITY;
+                for x in &xs[..axis(period.x)] {
+                    for y in &ys[..axis(period.y)] {
+                        for z in &zs[..axis(period.z)] {
+                            best = best.min(self.eval_node(*child, Vec3A::new(*x, *y, *z)));
+                        }
+                    }
+                }
+                best
             }
             SdfNode::Displace {
                 child,
@@ -175,26 +200,26 @@ impl SdfTree {
                     * (frequency * p.x).sin()
                     * (frequency * p.y).sin()
                     * (frequency * p.z).sin();
-                (self.eval_node(*child, p) + d)
-                    / (1.0 + amplitude.abs() * frequency.abs() * 3f32.sqrt())
+                (self.eval_node(*child, p) + d) / self.divisors[i]
             }
             SdfNode::Twist { child, rate } => {
                 let (s, c) = (rate * p.y).sin_cos();
                 let q = Vec3A::new(c * p.x - s * p.z, p.y, s * p.x + c * p.z);
-                self.eval_node(*child, q) / self.warp_lipschitz(*child, *rate, [0, 2])
+                self.eval_node(*child, q) / self.divisors[i]
             }
             SdfNode::Bend { child, rate } => {
                 let (s, c) = (rate * p.x).sin_cos();
                 let q = Vec3A::new(c * p.x - s * p.y, s * p.x + c * p.y, p.z);
-                self.eval_node(*child, q) / self.warp_lipschitz(*child, *rate, [0, 1])
+                self.eval_node(*child, q) / self.divisors[i]
             }
         }
     }
 
-    /// The Lipschitz bound sqrt(1 + (rate r)^2) of a twist or bend, r the child's largest
-    /// distance from the axis the warp turns about (through the two `axes`).
-    fn warp_lipschitz(&self, child: usize, rate: f32, axes: [usize; 2]) -> f32 {
-        let r = match self.node_bounds(child) {
+    /// The divisor of node `i`: its operator's Lipschitz bound. A twist or bend by `rate`
+    /// stretches space by at most 1 + rate r (r: the child's largest distance from the axis it
+    /// turns about); a displacement by 1 + a f sqrt(3).
+    fn divisor(&self, i: usize) -> f32 {
+        let radius = |child: usize, axes: [usize; 2]| match self.node_bounds(child) {
             Some(b) => axes
                 .iter()
                 .map(|&a| b.min[a].abs().max(b.max[a].abs()).powi(2))
@@ -202,7 +227,44 @@ impl SdfTree {
                 .sqrt(),
             None => 1e3,
         };
-        (1.0 + (rate * r).powi(2)).sqrt()
+        match &self.nodes[i] {
+            SdfNode::Twist { child, rate } => 1.0 + rate.abs() * radius(*child, [0, 2]),
+            SdfNode::Bend { child, rate } => 1.0 + rate.abs() * radius(*child, [0, 1]),
+            SdfNode::Displace {
+                amplitude,
+                frequency,
+                ..
+            } => 1.0 + amplitude.abs() * frequency.abs() * 3f32.sqrt(),
+            _ => 1.0,
+        }
+    }
+
+    /// How much farther than its value the surface of node `i` can be (distance <= kappa x
+    /// value): the product of the divisors and transform stretches below it.
+    fn kappa(&self, i: usize) -> f32 {
+        match &self.nodes[i] {
+            SdfNode::Union(a, b)
+            | SdfNode::Intersection(a, b)
+            | SdfNode::Subtraction(a, b)
+            | SdfNode::SmoothUnion(a, b, _) => self.kappa(*a).max(self.kappa(*b)),
+            SdfNode::Transform {
+                child,
+                inverse,
+                scale,
+            } => {
+                let m = inverse.inverse().matrix3;
+                let frobenius = (m.x_axis.length_squared()
+                    + m.y_axis.length_squared()
+                    + m.z_axis.length_squared())
+                .sqrt();
+                self.kappa(*child) * frobenius / scale
+            }
+            SdfNode::Repeat { child, .. } => self.kappa(*child),
+            SdfNode::Displace { child, .. }
+            | SdfNode::Twist { child, .. }
+            | SdfNode::Bend { child, .. } => self.kappa(*child) * self.divisor(i),
+            _ => 1.0,
+        }
     }
 
     fn node_bounds(&self, i: usize) -> Option<Aabb> {
@@ -245,10 +307,8 @@ impl SdfTree {
             SdfNode::Subtraction(a, _) => self.node_bounds(*a),
             SdfNode::SmoothUnion(a, b, k) => {
                 let u = self.node_bounds(*a)?.union(&self.node_bounds(*b)?);
-                Some(Aabb::new(
-                    u.min - Vec3A::splat(k * 0.25),
-                    u.max + Vec3A::splat(k * 0.25),
-                ))
+                let pad = Vec3A::splat(k * 0.25 * self.kappa(*a).max(self.kappa(*b)));
+                Some(Aabb::new(u.min - pad, u.max + pad))
             }
             SdfNode::Transform { child, inverse, .. } => {
                 let b = self.node_bounds(*child)?;
@@ -277,10 +337,8 @@ impl SdfTree {
                 child, amplitude, ..
             } => {
                 let b = self.node_bounds(*child)?;
-                Some(Aabb::new(
-                    b.min - Vec3A::splat(amplitude.abs()),
-                    b.max + Vec3A::splat(amplitude.abs()),
-                ))
+                let pad = Vec3A::splat(amplitude.abs() * self.kappa(*child));
+                Some(Aabb::new(b.min - pad, b.max + pad))
             }
             SdfNode::Twist { child, .. } => {
                 let b = self.node_bounds(*child)?;
@@ -318,9 +376,28 @@ impl SdfTree {
         let at = |t: f32| ray.origin + ray.direction * t;
         let f = |t: f32| self.eval(at(t));
         let sign = if f(t) < 0.0 { -1.0 } else { 1.0 };
+        let mut prev = t;
         for _ in 0..MAX_STEPS {
             let d = sign * f(t);
             let eps = EPSILON * (1.0 + t);
+            if d < 0.0 && t > prev {
+                // a step landed inside (a bound that was not quite one): bisect back to the
+                // crossing between the last point outside and here
+                let (mut lo, mut hi) = (prev, t);
+                for _ in 0..32 {
+                    let mid = 0.5 * (lo + hi);
+                    if sign * f(mid) < 0.0 {
+                        hi = mid
+                    } else {
+                        lo = mid
+                    }
+                }
+                return if lo > ray.tmin && lo < ray.tmax {
+                    lo
+                } else {
+                    f32::INFINITY
+                };
+            }
             if d < eps {
                 // close: find where the field changes sign within a few eps; a touch without a
                 // crossing (a tangent ray, or the zero set of |A| in A minus A) is no surface
@@ -331,8 +408,10 @@ impl SdfTree {
                         f32::INFINITY
                     };
                 }
+                prev = t;
                 t += 4.0 * eps;
             } else {
+                prev = t;
                 t += d;
             }
             if t > end {

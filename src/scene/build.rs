@@ -411,6 +411,9 @@ impl<'a> Builder<'a> {
                 {
                     self.warnings.push(format!("{path}: an unbounded diffuse distance field has no lightmap chart: no caustics land on it"));
                 }
+                if tree.bounds.is_none() && self.materials[m as usize].is_specular() {
+                    self.warnings.push(format!("{path}: an unbounded glass or mirror distance field is no photon target: it casts no caustics"));
+                }
                 // trees are small and live for the whole run; leaking them keeps Shape plain data
                 self.push(Shape::Sdf(Box::leak(Box::new(tree))), m, object);
             }
@@ -478,6 +481,13 @@ impl<'a> Builder<'a> {
                 ));
             };
             let translate = check::finite(&field("motion.translate"), m.translate)?;
+            let turn = Vec3A::from(m.rotate).length();
+            if turn >= 180.0 {
+                return Err(format!(
+                    "{}: expected less than 180 degrees of rotation over the shutter, got {turn:.1}",
+                    field("motion.rotate")
+                ));
+            }
             let rotation = rotation(&field("motion.rotate"), m.rotate)?;
             self.motions.push((
                 object,
@@ -832,17 +842,32 @@ fn sdf_node(path: &str, f: &f::SdfFile, nodes: &mut Vec<SdfNode>) -> Checked<usi
                 F::SmoothUnion { radius, .. } => Some(pos("radius", *radius)?),
                 _ => None,
             };
-            let mut acc = child("of[0]", &of[0], nodes)?;
-            for (i, g) in of.iter().enumerate().skip(1) {
-                let next = child(&format!("of[{i}]"), g, nodes)?;
-                nodes.push(match (f, k) {
-                    (F::Intersection { .. }, _) => SdfNode::Intersection(acc, next),
-                    (_, Some(k)) => SdfNode::SmoothUnion(acc, next, k),
-                    _ => SdfNode::Union(acc, next),
-                });
-                acc = nodes.len() - 1;
+            let mut level = Vec::with_capacity(of.len());
+            for (i, g) in of.iter().enumerate() {
+                level.push(child(&format!("of[{i}]"), g, nodes)?);
             }
-            return Ok(acc);
+            // a balanced tree: evaluation recurses log2(n) deep, not n
+            while level.len() > 1 {
+                let mut next = Vec::with_capacity(level.len().div_ceil(2));
+                for pair in level.chunks(2) {
+                    let [a, b] = match pair {
+                        [a, b] => [*a, *b],
+                        [a] => {
+                            next.push(*a);
+                            continue;
+                        }
+                        _ => unreachable!("chunks of 2"),
+                    };
+                    nodes.push(match (f, k) {
+                        (F::Intersection { .. }, _) => SdfNode::Intersection(a, b),
+                        (_, Some(k)) => SdfNode::SmoothUnion(a, b, k),
+                        _ => SdfNode::Union(a, b),
+                    });
+                    next.push(nodes.len() - 1);
+                }
+                level = next;
+            }
+            return Ok(level[0]);
         }
         F::Subtraction { from, remove } => {
             let (a, b) = (child("from", from, nodes)?, child("remove", remove, nodes)?);
