@@ -26,21 +26,23 @@ pub fn irradiance(
     let mut e = Vec3A::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
         let toward = |wi: Vec3A| ns.dot(wi).max(0.0) * (ng.dot(wi) > 0.0) as u8 as f32;
+        // a point or spot light: intensity x cos / r^2 where visible, times the spot's falloff
+        let point_like = |position: Vec3A, intensity: Vec3A, falloff: f32| {
+            let v = position - p;
+            let dist = v.length();
+            let wi = v / dist;
+            let c = toward(wi) * falloff;
+            if c > 0.0 && visible(scene, origin, wi, dist, time) {
+                intensity * c / (dist * dist)
+            } else {
+                Vec3A::ZERO
+            }
+        };
         e += match *light {
             Light::Point {
                 position,
                 intensity,
-            } => {
-                let v = position - p;
-                let dist = v.length();
-                let wi = v / dist;
-                let c = toward(wi);
-                if c > 0.0 && visible(scene, origin, wi, dist, time) {
-                    intensity * c / (dist * dist)
-                } else {
-                    Vec3A::ZERO
-                }
-            }
+            } => point_like(position, intensity, 1.0),
             Light::Spot {
                 position,
                 axis,
@@ -48,15 +50,12 @@ pub fn irradiance(
                 cutoff,
                 beam,
             } => {
-                let v = position - p;
-                let dist = v.length();
-                let wi = v / dist;
-                let c = toward(wi) * Light::spot_falloff(axis, cutoff, beam, -wi);
-                if c > 0.0 && visible(scene, origin, wi, dist, time) {
-                    intensity * c / (dist * dist)
-                } else {
-                    Vec3A::ZERO
-                }
+                let wi = (position - p).normalize_or_zero();
+                point_like(
+                    position,
+                    intensity,
+                    Light::spot_falloff(axis, cutoff, beam, -wi),
+                )
             }
             Light::Directional {
                 direction,
