@@ -40,6 +40,23 @@ impl PrimInfo {
     }
 }
 
+/// The index ranges of `prims` that belong to one object each (an object's primitives are
+/// consecutive as the scene builder pushes them).
+pub fn object_runs<T>(
+    prims: &[(T, PrimInfo)],
+) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+    let mut i = 0;
+    std::iter::from_fn(move || {
+        let object = prims.get(i)?.1.object;
+        let start = i;
+        i += prims[i..]
+            .iter()
+            .take_while(|p| p.1.object == object)
+            .count();
+        Some(start..i)
+    })
+}
+
 /// `PrimInfo::normals` of a primitive shaded by its geometric normal.
 pub const NO_NORMALS: u32 = u32::MAX;
 

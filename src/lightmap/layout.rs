@@ -112,17 +112,12 @@ impl Layout {
             ..Layout::default()
         };
         let side = |len: f32| ((len / texel_size).ceil() as u32).clamp(1, MAX_GRID_SIDE);
-        let mut i = 0;
-        while i < prims.len() {
+        for run in crate::accel::object_runs(prims).collect::<Vec<_>>() {
+            let (i, end) = (run.start, run.end);
             let object = prims[i].1.object;
-            let end = i + prims[i..]
-                .iter()
-                .take_while(|p| p.1.object == object)
-                .count();
             // unbounded distance fields have no chart: they receive no lightmap
             let unbounded_sdf = matches!(prims[i].0, Shape::Sdf(t) if t.bounds.is_none());
             if !is_diffuse(prims[i].1.material) || unbounded_sdf {
-                i = end;
                 continue;
             }
             let base = layout.patches.len() as u32;
@@ -229,7 +224,6 @@ impl Layout {
             for p in &mut prims[i..end] {
                 p.1.patch = base;
             }
-            i = end;
         }
         layout
     }

@@ -695,13 +695,9 @@ fn specular_targets(
     region: impl Fn(&Plane) -> Quad,
 ) -> Vec<Sphere> {
     let mut targets = Vec::new();
-    let mut i = 0;
-    while i < prims.len() {
+    for run in crate::accel::object_runs(prims) {
+        let (i, end) = (run.start, run.end);
         let object = prims[i].1.object;
-        let end = i + prims[i..]
-            .iter()
-            .take_while(|p| p.1.object == object)
-            .count();
         if materials[prims[i].1.material as usize].is_specular() {
             let target = match prims[i].0 {
                 Shape::Sphere(s) if !motions.iter().any(|(o, _)| *o == object) => Some(s),
@@ -727,7 +723,6 @@ fn specular_targets(
             };
             targets.extend(target);
         }
-        i = end;
     }
     targets
 }
