@@ -91,7 +91,7 @@ pub fn run(scene: &Scene, opts: &CompareOptions, log: &dyn Fn(&str)) -> Result<C
     let forward_metrics = judge(&forward, t.elapsed().as_secs_f64());
     log("forward-only done");
     let t = Instant::now();
-    let (lm, _) = light_pass::run(
+    let (adaptive, lm, _) = light_pass::run_scene(
         scene,
         &LightPassOptions {
             photons: scene.light.photons,
@@ -99,9 +99,11 @@ pub fn run(scene: &Scene, opts: &CompareOptions, log: &dyn Fn(&str)) -> Result<C
             shard: (0, 1),
         },
         no,
-    );
-    let e = lm.irradiance(&scene.layout.areas);
-    let twopass = crate::eye_pass::render(scene, Some(&e), no);
+    )
+    .map_err(Error::Input)?;
+    let layout = adaptive.as_ref().unwrap_or(&scene.layout);
+    let e = lm.irradiance(&layout.areas);
+    let twopass = crate::eye_pass::render_on(scene, layout, Some(&e), no);
     let twopass_metrics = judge(&twopass, t.elapsed().as_secs_f64());
     log("two-pass done");
     Ok(Comparison {

@@ -6,6 +6,7 @@ use crate::accel::SurfaceHit;
 use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
+use crate::lightmap::Layout;
 use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
 use crate::sampling::{FIRST_LIGHT_DIM, LENS_DIM, PathSample, PixelSampler, stream};
 use crate::scene::{Material, Scene};
@@ -18,7 +19,22 @@ use std::f32::consts::FRAC_1_PI;
 /// (forward-only: plain raytracing, no caustics). The result depends only on the scene, the
 /// lightmap and the seed, never on the thread count.
 pub fn render(scene: &Scene, lightmap: Option<&[Vec3A]>, tile_done: &(dyn Fn() + Sync)) -> Image {
-    let eye = EyePass { scene, lightmap };
+    render_on(scene, &scene.layout, lightmap, tile_done)
+}
+
+/// `render` with the lightmap's texels laid out by `layout` (an adaptive one), not the scene's.
+pub fn render_on(
+    scene: &Scene,
+    layout: &Layout,
+    lightmap: Option<&[Vec3A]>,
+    tile_done: &(dyn Fn() + Sync),
+) -> Image {
+    let eye = EyePass {
+        scene,
+        layout,
+        lightmap,
+        nodes: lightmap.map(|e| layout.node_means(e)).unwrap_or_default(),
+    };
     crate::tiles::render(
         scene.settings.width,
         scene.settings.height,
@@ -30,7 +46,10 @@ pub fn render(scene: &Scene, lightmap: Option<&[Vec3A]>, tile_done: &(dyn Fn() +
 /// Per-render state of the eye pass.
 struct EyePass<'a> {
     scene: &'a Scene,
+    layout: &'a Layout,
     lightmap: Option<&'a [Vec3A]>,
+    /// `Layout::node_means` of the lightmap.
+    nodes: Vec<Vec<Vec3A>>,
 }
 
 impl EyePass<'_> {
@@ -141,9 +160,9 @@ impl EyePass<'_> {
         let Some(e) = self.lightmap else {
             return Vec3A::ZERO;
         };
-        let layout = &self.scene.layout;
+        let layout = self.layout;
         match layout.coords(self.scene.accel.shape(sh), &sh.info, sh.local_p, front) {
-            Some((patch, u, v)) => layout.filtered(e, patch, sh.info.local, u, v),
+            Some((patch, u, v)) => layout.filtered(e, &self.nodes, patch, sh.info.local, u, v),
             None => Vec3A::ZERO,
         }
     }

@@ -9,7 +9,8 @@
 
 use crate::accel::SurfaceHit;
 use crate::geometry::{Sphere, offset_origin};
-use crate::lightmap::Lightmap;
+use crate::lightmap::adaptive::{self, Adaptive, PilotPoint};
+use crate::lightmap::{Layout, Lightmap};
 use crate::sampling::{stream, to_frame, uniform_sphere};
 use crate::scatter::{Transport, specular};
 use crate::scene::{Light, Material, Scene};
@@ -107,51 +108,166 @@ pub fn shard_batches(photons: u64, (index, count): (u64, u64)) -> std::ops::Rang
     at(index)..at(index + 1)
 }
 
-/// Runs the light pass; `batch_done` is called after each batch of `BATCH` photons.
+/// Runs the light pass into `scene.layout`'s texels; `batch_done` is called after each batch
+/// of `BATCH` photons.
 pub fn run(
     scene: &Scene,
     opts: &LightPassOptions,
     batch_done: &(dyn Fn() + Sync),
 ) -> (Lightmap, Ledger) {
     let emission = Emission::new(scene);
-    let texels = scene.layout.texels();
-    let quanta: Vec<AtomicU64> = (0..texels * 3).map(|_| AtomicU64::new(0)).collect();
-    let counts: Vec<AtomicU32> = (0..texels).map(|_| AtomicU32::new(0)).collect();
-    let batches = shard_batches(opts.photons, opts.shard);
     let tracer = PhotonTracer {
         scene,
         emission: &emission,
-        quanta: &quanta,
-        counts: &counts,
+        layout: &scene.layout,
     };
-    let ledger = batches
-        .clone()
+    let texels = Texels::new(scene.layout.texels());
+    let batches = shard_batches(opts.photons, opts.shard);
+    let ledger = tracer.shoot_into(&texels, opts, batches.clone(), batch_done);
+    (
+        texels.into_lightmap(scene.hash, emission.quantum, opts, batches),
+        ledger,
+    )
+}
+
+/// The light pass as the scene asks (`scene.light.adaptive`): the adaptive layout it made
+/// (None: the lightmap is on `scene.layout`), the lightmap and the ledger.
+pub fn run_scene(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    batch_done: &(dyn Fn() + Sync),
+) -> Result<(Option<Layout>, Lightmap, Ledger), String> {
+    Ok(match &scene.light.adaptive {
+        Some(a) => {
+            let (layout, lm, ledger) = run_adaptive(scene, opts, a, batch_done)?;
+            (Some(layout), lm, ledger)
+        }
+        None => {
+            let (lm, ledger) = run(scene, opts, batch_done);
+            (None, lm, ledger)
+        }
+    })
+}
+
+/// Batches the light pass of `scene` traces for shard `shard` (the pilot's included).
+pub fn traced_batches(scene: &Scene, photons: u64, shard: (u64, u64)) -> u64 {
+    let mine = shard_batches(photons, shard);
+    let pilot = match scene.light.adaptive {
+        Some(_) => pilot_photons(photons).div_ceil(BATCH),
+        None => 0,
+    };
+    mine.end - mine.start + pilot
+}
+
+/// Photons of an adaptive run's pilot: an eighth of the run's (at most 4 Mi).
+pub fn pilot_photons(photons: u64) -> u64 {
+    photons.div_ceil(8).min(1 << 22)
+}
+
+/// Salt of the pilot's photon streams (independent of the run's).
+const PILOT_SALT: u64 = 0x7069_6c6f_7400_0000;
+
+/// The light pass into adaptive texels. A pilot (`pilot_photons` more photons, from streams
+/// of their own, traced by every shard so all shards build the same trees) decides each
+/// patch's quadtree (`lightmap::adaptive`); then the run's photons are shot into it. The tree
+/// does not depend on them, so each texel's estimate stays unbiased, and its flux equals a
+/// fixed-texel run's of the same photons exactly. Returns the refined layout too.
+pub fn run_adaptive(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    adaptive: &Adaptive,
+    batch_done: &(dyn Fn() + Sync),
+) -> Result<(Layout, Lightmap, Ledger), String> {
+    let emission = Emission::new(scene);
+    let tracer = PhotonTracer {
+        scene,
+        emission: &emission,
+        layout: &scene.layout,
+    };
+    let pilot = LightPassOptions {
+        photons: pilot_photons(opts.photons),
+        seed: opts.seed ^ PILOT_SALT,
+        shard: (0, 1),
+    };
+    let landed: Vec<Vec<Landing>> = (0..pilot.photons.div_ceil(BATCH))
         .into_par_iter()
         .map(|b| {
-            let mut rng = stream(opts.seed ^ LIGHT_SALT, b);
-            let mut ledger = Ledger::default();
-            for _ in b * BATCH..((b + 1) * BATCH).min(opts.photons) {
-                tracer.photon(&mut rng, &mut ledger);
-            }
+            let mut out = Vec::new();
+            tracer.batch(&pilot, b, &mut Ledger::default(), &mut |l| out.push(l));
             batch_done();
-            ledger
+            out
         })
-        .reduce(Ledger::default, Ledger::add);
-    let mut lightmap = Lightmap::new(scene.hash, emission.quantum, texels);
-    lightmap.photons = batches
-        .clone()
-        .map(|b| ((b + 1) * BATCH).min(opts.photons) - b * BATCH)
-        .sum();
-    if !batches.is_empty() {
-        lightmap.batches = vec![(opts.seed, batches.start, batches.end)];
+        .collect();
+    let points: Vec<PilotPoint> = landed
+        .iter()
+        .flatten()
+        .map(|l| PilotPoint {
+            patch: l.patch as u32,
+            u: l.u,
+            v: l.v,
+            flux: l.quanta.iter().sum(),
+        })
+        .collect();
+    let scale = opts.photons as f64 / pilot.photons.max(1) as f64;
+    let trees = adaptive::trees(&scene.layout, &points, scale, adaptive)?;
+    let layout = scene.layout.refine(trees)?;
+    let texels = Texels::new(layout.texels());
+    let mine = shard_batches(opts.photons, opts.shard);
+    let tracer = PhotonTracer {
+        layout: &layout,
+        ..tracer
+    };
+    let ledger = tracer.shoot_into(&texels, opts, mine.clone(), batch_done);
+    let lightmap = texels.into_lightmap(scene.hash, emission.quantum, opts, mine);
+    Ok((layout, lightmap, ledger))
+}
+
+/// Texel sums the photons of many threads add into.
+struct Texels {
+    quanta: Vec<AtomicU64>,
+    counts: Vec<AtomicU32>,
+}
+
+impl Texels {
+    fn new(texels: usize) -> Self {
+        Texels {
+            quanta: (0..texels * 3).map(|_| AtomicU64::new(0)).collect(),
+            counts: (0..texels).map(|_| AtomicU32::new(0)).collect(),
+        }
     }
-    for (t, q) in lightmap.quanta.iter_mut().enumerate() {
-        *q = std::array::from_fn(|c| quanta[3 * t + c].load(Ordering::Relaxed));
+
+    #[inline]
+    fn add(&self, t: usize, n: [u64; 3]) {
+        for (sum, q) in self.quanta[3 * t..3 * t + 3].iter().zip(n) {
+            sum.fetch_add(q, Ordering::Relaxed);
+        }
+        self.counts[t].fetch_add(1, Ordering::Relaxed);
     }
-    for (c, a) in lightmap.counts.iter_mut().zip(&counts) {
-        *c = a.load(Ordering::Relaxed);
+
+    /// The lightmap of the photons of `batches`.
+    fn into_lightmap(
+        self,
+        scene_hash: u64,
+        quantum: [f64; 3],
+        opts: &LightPassOptions,
+        batches: std::ops::Range<u64>,
+    ) -> Lightmap {
+        let mut lightmap = Lightmap::new(scene_hash, quantum, self.counts.len());
+        lightmap.photons = batches
+            .clone()
+            .map(|b| ((b + 1) * BATCH).min(opts.photons) - b * BATCH)
+            .sum();
+        if !batches.is_empty() {
+            lightmap.batches = vec![(opts.seed, batches.start, batches.end)];
+        }
+        for (t, q) in lightmap.quanta.iter_mut().enumerate() {
+            *q = std::array::from_fn(|c| self.quanta[3 * t + c].load(Ordering::Relaxed));
+        }
+        for (c, a) in lightmap.counts.iter_mut().zip(&self.counts) {
+            *c = a.load(Ordering::Relaxed);
+        }
+        lightmap
     }
-    (lightmap, ledger)
 }
 
 /// How photons leave the lights: which light, and the flux quantum.
@@ -425,11 +541,22 @@ fn reference_flux(light: &Light, targets: &[Sphere]) -> [f64; 3] {
 }
 
 /// Traces photons and books where their flux goes.
+#[derive(Clone, Copy)]
 struct PhotonTracer<'a> {
     scene: &'a Scene,
     emission: &'a Emission<'a>,
-    quanta: &'a [AtomicU64],
-    counts: &'a [AtomicU32],
+    /// The texels photons land in.
+    layout: &'a Layout,
+}
+
+/// Where a photon landed: patch, triangle within a mesh patch, (u, v) and flux in quanta.
+#[derive(Clone, Copy, Debug)]
+struct Landing {
+    patch: usize,
+    local: u32,
+    u: f32,
+    v: f32,
+    quanta: [u64; 3],
 }
 
 /// `n` scaled by per-channel factors, rounded to quanta.
@@ -440,7 +567,42 @@ fn scaled(n: [u64; 3], f: Vec3A) -> [u64; 3] {
 }
 
 impl PhotonTracer<'_> {
-    fn photon(&self, rng: &mut SmallRng, ledger: &mut Ledger) {
+    /// Traces `batches` in parallel into `texels`; their ledger.
+    fn shoot_into(
+        &self,
+        texels: &Texels,
+        opts: &LightPassOptions,
+        batches: std::ops::Range<u64>,
+        batch_done: &(dyn Fn() + Sync),
+    ) -> Ledger {
+        batches
+            .into_par_iter()
+            .map(|b| {
+                let mut ledger = Ledger::default();
+                self.batch(opts, b, &mut ledger, &mut |l| {
+                    texels.add(self.layout.texel(l.patch, l.local, l.u, l.v), l.quanta)
+                });
+                batch_done();
+                ledger
+            })
+            .reduce(Ledger::default, Ledger::add)
+    }
+
+    /// Traces the photons of batch `b`, handing each landing to `land`.
+    fn batch(
+        &self,
+        opts: &LightPassOptions,
+        b: u64,
+        ledger: &mut Ledger,
+        land: &mut dyn FnMut(Landing),
+    ) {
+        let mut rng = stream(opts.seed ^ LIGHT_SALT, b);
+        for _ in b * BATCH..((b + 1) * BATCH).min(opts.photons) {
+            self.photon(&mut rng, ledger, land);
+        }
+    }
+
+    fn photon(&self, rng: &mut SmallRng, ledger: &mut Ledger, land: &mut dyn FnMut(Landing)) {
         let Some((mut ray, mut n, lambda)) = self.emission.sample(rng) else {
             return;
         };
@@ -464,7 +626,7 @@ impl PhotonTracer<'_> {
                 Material::Diffuse { .. } if bounce == 0 => {
                     return Ledger::book(&mut ledger.dropped, n);
                 }
-                Material::Diffuse { .. } => return self.deposit(&sh, front, n, ledger),
+                Material::Diffuse { .. } => return self.deposit(&sh, front, n, ledger, land),
                 _ => {
                     let u = rng.random::<f32>();
                     let Some(b) = specular(material, &arrival, d, u, lambda, Transport::Flux)
@@ -502,17 +664,25 @@ impl PhotonTracer<'_> {
         Ledger::book(&mut ledger.capped, n);
     }
 
-    fn deposit(&self, sh: &SurfaceHit, front: bool, n: [u64; 3], ledger: &mut Ledger) {
-        let layout = &self.scene.layout;
+    fn deposit(
+        &self,
+        sh: &SurfaceHit,
+        front: bool,
+        n: [u64; 3],
+        ledger: &mut Ledger,
+        land: &mut dyn FnMut(Landing),
+    ) {
         let shape = self.scene.accel.shape(sh);
-        let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.local_p, front) else {
+        let Some((patch, u, v)) = self.layout.coords(shape, &sh.info, sh.local_p, front) else {
             return Ledger::book(&mut ledger.escaped, n);
         };
-        let t = layout.texel(patch, sh.info.local, u, v);
-        for (sum, q) in self.quanta[3 * t..3 * t + 3].iter().zip(n) {
-            sum.fetch_add(q, Ordering::Relaxed);
-        }
-        self.counts[t].fetch_add(1, Ordering::Relaxed);
+        land(Landing {
+            patch,
+            local: sh.info.local,
+            u,
+            v,
+            quanta: n,
+        });
         Ledger::book(&mut ledger.deposited, n);
     }
 }

@@ -1,6 +1,7 @@
 //! The `arvo` command line: parse, call the library, report progress and errors.
 
-use arvo::light_pass::{self, Ledger, LightPassOptions};
+use arvo::light_pass::{self, LightPassOptions};
+use arvo::lightmap::adaptive::Adaptive;
 use arvo::lightmap::{self, Lightmap, inspect};
 use arvo::scene::Scene;
 use arvo::{Error, Result, eye_pass, image_io, scene};
@@ -74,6 +75,13 @@ struct SweepArgs {
     /// Stop raising a method's budget once its next run would take longer than this.
     #[arg(long, default_value_t = 30.0)]
     max_seconds: f64,
+    /// Only the two-pass curves (fixed texel sizes and adaptive): no forward-only, light
+    /// tracing or path tracing, so no times to error.
+    #[arg(long)]
+    two_pass_only: bool,
+    /// Budget and noise target of the adaptive curve (--adaptive is implied).
+    #[command(flatten)]
+    adaptive: AdaptiveArgs,
     /// Image width (overrides render.width; alone keeps the aspect ratio).
     #[arg(long)]
     width: Option<u32>,
@@ -106,6 +114,41 @@ struct Common {
     /// Print nothing but errors (no progress bar, no summary).
     #[arg(short, long)]
     quiet: bool,
+}
+
+/// Adaptive lightmap flags (they override `[lightmap]` adaptive, budget_mb, noise_target).
+#[derive(Args)]
+struct AdaptiveArgs {
+    /// Adaptive lightmaps: a pilot batch (the first eighth of the photons) decides a quadtree
+    /// of texels per patch, fine where caustics are sharp, coarse where light is smooth or
+    /// absent.
+    #[arg(long)]
+    adaptive: bool,
+    /// Most megabytes adaptive lightmaps may take (implies --adaptive; default 64).
+    #[arg(long, value_name = "MB")]
+    lightmap_budget: Option<f64>,
+    /// Relative noise an adaptive texel may keep: no texel is split below 1/target^2 expected
+    /// photons (implies --adaptive; default 1: the split rule alone decides).
+    #[arg(long, value_name = "FRACTION")]
+    noise_target: Option<f64>,
+}
+
+impl AdaptiveArgs {
+    /// Applies the flags to `scene`.
+    fn apply(&self, scene: &mut Scene) {
+        let wanted = self.adaptive || self.lightmap_budget.is_some() || self.noise_target.is_some();
+        let current = scene.light.adaptive;
+        if wanted || current.is_some() {
+            let mb = current.map_or(arvo::scene::DEFAULT_BUDGET_MB, |a| {
+                a.budget_bytes as f64 / (1 << 20) as f64
+            });
+            let noise = current.map_or(arvo::scene::DEFAULT_NOISE_TARGET, |a| a.noise_target);
+            scene.light.adaptive = Some(Adaptive::from_mb(
+                self.lightmap_budget.unwrap_or(mb),
+                self.noise_target.unwrap_or(noise),
+            ));
+        }
+    }
 }
 
 #[derive(Args)]
@@ -162,6 +205,8 @@ struct RenderArgs {
     #[arg(long, value_name = "DIR")]
     aov: Option<PathBuf>,
     #[command(flatten)]
+    adaptive: AdaptiveArgs,
+    #[command(flatten)]
     common: Common,
 }
 
@@ -193,6 +238,8 @@ struct LightArgs {
     /// spreading one run over processes or machines; `arvo merge` joins the shards.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
     shard: Option<(u64, u64)>,
+    #[command(flatten)]
+    adaptive: AdaptiveArgs,
     #[command(flatten)]
     common: Common,
 }
@@ -295,14 +342,16 @@ fn render(args: &RenderArgs) -> Result<()> {
             let lightmap = if args.forward_only {
                 None
             } else if let Some(path) = &args.lightmaps {
-                Some(stored_lightmap(&scene, path, args.force)?)
+                Some(stored_lightmap(&mut scene, path, args.force)?)
             } else {
                 let opts = LightPassOptions {
                     photons: scene.light.photons,
                     seed: s.seed,
                     shard: (0, 1),
                 };
-                Some(pool.install(|| shoot(&scene, &opts, quiet)).0)
+                let (layout, lm) = pool.install(|| shoot(&scene, &opts, quiet))?;
+                scene.layout = layout;
+                Some(lm)
             };
             let irradiance = lightmap.as_ref().map(|l| l.irradiance(&scene.layout.areas));
             let bar = progress_bar("rendering", tiles, "tiles", quiet);
@@ -360,9 +409,10 @@ fn render(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-/// Reads a stored lightmap for `scene`, refusing one of another scene unless `force`.
-fn stored_lightmap(scene: &Scene, path: &Path, force: bool) -> Result<Lightmap> {
-    let (lm, _, _) = lightmap::read(path)?;
+/// Reads a stored lightmap for `scene`, refusing one of another scene unless `force`; an
+/// adaptive one's texels replace the scene's layout.
+fn stored_lightmap(scene: &mut Scene, path: &Path, force: bool) -> Result<Lightmap> {
+    let (lm, patches, _) = lightmap::read(path)?;
     if lm.scene_hash != scene.hash && !force {
         return Err(Error::input(
             path,
@@ -371,6 +421,25 @@ fn stored_lightmap(scene: &Scene, path: &Path, force: bool) -> Result<Lightmap> 
                 lm.scene_hash, scene.hash
             ),
         ));
+    }
+    if patches.iter().any(|p| p.meta.tree.is_some()) {
+        if patches.len() != scene.layout.patches.len() {
+            return Err(Error::input(
+                path,
+                format!(
+                    "lightmap has {} patches but this scene has {}: it cannot be used",
+                    patches.len(),
+                    scene.layout.patches.len()
+                ),
+            ));
+        }
+        let trees = patches.into_iter().map(|p| p.meta.tree).collect();
+        scene.layout = scene.layout.refine(trees).map_err(|m| {
+            Error::input(
+                path,
+                format!("its adaptive texels do not fit this scene: {m}"),
+            )
+        })?;
     }
     if lm.quanta.len() != scene.layout.texels() {
         return Err(Error::input(
@@ -385,17 +454,19 @@ fn stored_lightmap(scene: &Scene, path: &Path, force: bool) -> Result<Lightmap> 
     Ok(lm)
 }
 
-/// The light pass with a progress bar; prints where the flux went unless quiet.
-fn shoot(scene: &Scene, opts: &LightPassOptions, quiet: bool) -> (Lightmap, Ledger) {
-    let batches = light_pass::shard_batches(opts.photons, opts.shard);
-    let bar = progress_bar(
-        "light pass",
-        batches.end - batches.start,
-        "photon batches",
-        quiet,
-    );
+/// The light pass (adaptive if the scene asks) with a progress bar; prints where the flux
+/// went unless quiet. Returns the layout of the lightmap's texels.
+fn shoot(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    quiet: bool,
+) -> Result<(lightmap::Layout, Lightmap)> {
+    let batches = light_pass::traced_batches(scene, opts.photons, opts.shard);
+    let bar = progress_bar("light pass", batches, "photon batches", quiet);
     let start = Instant::now();
-    let (lm, ledger) = light_pass::run(scene, opts, &|| bar.inc(1));
+    let (layout, lm, ledger) = light_pass::run_scene(scene, opts, &|| bar.inc(1))
+        .map_err(|m| Error::Input(format!("adaptive lightmap: {m}")))?;
+    let layout = layout.unwrap_or_else(|| scene.layout.clone());
     bar.finish_and_clear();
     if !quiet {
         let q = lm.quantum;
@@ -413,8 +484,17 @@ fn shoot(scene: &Scene, opts: &LightPassOptions, quiet: bool) -> (Lightmap, Ledg
             watts(&ledger.escaped),
             watts(&ledger.dropped)
         );
+        if scene.light.adaptive.is_some() {
+            eprintln!(
+                "adaptive lightmap: {} texels, {:.2} MB (fixed texels: {}, {:.2} MB)",
+                layout.texels(),
+                lightmap::adaptive::bytes(&layout) as f64 / (1 << 20) as f64,
+                scene.layout.texels(),
+                lightmap::adaptive::bytes(&scene.layout) as f64 / (1 << 20) as f64,
+            );
+        }
     }
-    (lm, ledger)
+    Ok((layout, lm))
 }
 
 fn light(args: &LightArgs) -> Result<()> {
@@ -432,6 +512,7 @@ fn light(args: &LightArgs) -> Result<()> {
     let quiet = args.common.quiet;
     let mut scene = load_scene(&args.scene, quiet)?;
     scene.light.photons = args.photons.unwrap_or(scene.light.photons);
+    args.adaptive.apply(&mut scene);
     scene
         .light
         .validate()
@@ -448,14 +529,14 @@ fn light(args: &LightArgs) -> Result<()> {
         shard: args.shard.unwrap_or((0, 1)),
     };
     let pool = thread_pool(args.common.threads)?;
-    let (lm, _) = pool.install(|| shoot(&scene, &opts, quiet));
-    lightmap::write(&args.output, &lm, &scene.layout)?;
+    let (layout, lm) = pool.install(|| shoot(&scene, &opts, quiet))?;
+    lightmap::write(&args.output, &lm, &layout)?;
     if !quiet {
         eprintln!(
             "wrote {} ({} patches, {} texels)",
             args.output.display(),
-            scene.layout.patches.len(),
-            scene.layout.texels()
+            layout.patches.len(),
+            layout.texels()
         );
     }
     Ok(())
@@ -532,9 +613,18 @@ fn merge(args: &MergeArgs) -> Result<()> {
                 texel_size = header.texel_size;
                 merged = Some((lm, patches));
             }
-            Some((m, _)) => m
-                .merge(&lm)
-                .map_err(|e| Error::input(path, format!("cannot merge: {e}")))?,
+            Some((m, first)) => {
+                let same = first.len() == patches.len()
+                    && first.iter().zip(&patches).all(|(a, b)| a.meta == b.meta);
+                if !same {
+                    return Err(Error::input(
+                        path,
+                        "cannot merge: its patches or adaptive texels differ from the first file's (adaptive lightmaps merge only as shards of one run)",
+                    ));
+                }
+                m.merge(&lm)
+                    .map_err(|e| Error::input(path, format!("cannot merge: {e}")))?
+            }
         }
     }
     let (lm, patches) = merged.ok_or_else(|| Error::Input("merge: no input files".into()))?;
@@ -672,6 +762,15 @@ fn sweep(args: &SweepArgs) -> Result<()> {
         .transpose()?;
     let opts = arvo::sweep::SweepOptions {
         max_seconds: args.max_seconds,
+        adaptive: Adaptive::from_mb(
+            args.adaptive
+                .lightmap_budget
+                .unwrap_or(arvo::scene::DEFAULT_BUDGET_MB),
+            args.adaptive
+                .noise_target
+                .unwrap_or(arvo::scene::DEFAULT_NOISE_TARGET),
+        ),
+        two_pass_only: args.two_pass_only,
         reference,
         reference_photons: args
             .reference_photons
@@ -734,6 +833,7 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) {
     s.seed = args.seed.unwrap_or(s.seed);
     s.exposure = args.exposure.unwrap_or(s.exposure);
     scene.light.photons = args.photons.unwrap_or(scene.light.photons);
+    args.adaptive.apply(scene);
 }
 
 fn check_output_dir(output: &Path) -> Result<()> {

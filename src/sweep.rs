@@ -78,7 +78,34 @@ pub struct Sweep {
     pub caustic_target_relmse: f64,
     /// Time of each curve to reach it.
     pub caustic_time_to_error: Vec<TimeToError>,
+    /// Adaptive against the best fixed texels at each photon count.
+    pub adaptive_vs_fixed: Vec<AdaptiveVsFixed>,
 }
+
+/// Adaptive lightmaps against the fixed resolution with the least caustic error at one
+/// photon count (errors against the model on caustic pixels).
+#[derive(Clone, Debug, Serialize)]
+pub struct AdaptiveVsFixed {
+    /// Photons of both runs.
+    pub photons: u64,
+    /// The best fixed curve there.
+    pub best_fixed: String,
+    /// Its relative MSE.
+    pub fixed_relmse: f64,
+    /// Its lightmap bytes.
+    pub fixed_bytes: usize,
+    /// Adaptive's relative MSE.
+    pub adaptive_relmse: f64,
+    /// Adaptive's lightmap bytes (texels and trees).
+    pub adaptive_bytes: usize,
+    /// Adaptive's error over the best fixed one's.
+    pub error_ratio: f64,
+    /// Adaptive's memory over the best fixed one's.
+    pub memory_ratio: f64,
+}
+
+/// Name of the adaptive two-pass curve.
+pub const ADAPTIVE: &str = "two-pass (adaptive)";
 
 /// Knobs of a sweep.
 pub struct SweepOptions {
@@ -88,6 +115,11 @@ pub struct SweepOptions {
     pub reference: Option<Image>,
     /// Photons of the light-tracing reference.
     pub reference_photons: u64,
+    /// Refinement of the adaptive curve.
+    pub adaptive: crate::lightmap::adaptive::Adaptive,
+    /// Only the two-pass curves (fixed and adaptive texels): no forward-only, light tracing
+    /// or path tracing.
+    pub two_pass_only: bool,
 }
 
 /// Runs the sweep. `scene_at(texel)` loads the scene (with that texel size, or its own).
@@ -199,34 +231,43 @@ pub fn run(
             }
         };
     let default_texel = base.layout.texel_size;
+    let two_pass = |s: &Scene, name: String, photons: u64| -> Result<Run> {
+        let t = Instant::now();
+        let opts = LightPassOptions {
+            photons,
+            seed,
+            shard: (0, 1),
+        };
+        let (adaptive, lm, _) = light_pass::run_scene(s, &opts, no).map_err(Error::Input)?;
+        let layout = adaptive.as_ref().unwrap_or(&s.layout);
+        let e = lm.irradiance(&layout.areas);
+        let img = crate::eye_pass::render_on(s, layout, Some(&e), no);
+        Ok(measure(
+            name,
+            photons,
+            "photons",
+            t.elapsed().as_secs_f64(),
+            &img,
+            crate::lightmap::adaptive::bytes(layout),
+        ))
+    };
     for texel in [2.0 * default_texel, default_texel, 0.5 * default_texel] {
-        let s = scene_at(Some(texel))?;
+        let mut s = scene_at(Some(texel))?;
+        s.light.adaptive = None;
         let name = format!("two-pass (texel {:.2} mm)", texel * 1000.0);
         runs.extend(ladder(
             10_000,
-            Box::new(|photons| {
-                let t = Instant::now();
-                let (lm, _) = light_pass::run(
-                    &s,
-                    &LightPassOptions {
-                        photons,
-                        seed,
-                        shard: (0, 1),
-                    },
-                    no,
-                );
-                let e = lm.irradiance(&s.layout.areas);
-                let img = crate::eye_pass::render(&s, Some(&e), no);
-                Ok(measure(
-                    name.clone(),
-                    photons,
-                    "photons",
-                    t.elapsed().as_secs_f64(),
-                    &img,
-                    s.layout.texels() * crate::lightmap::inspect::TEXEL_BYTES,
-                ))
-            }),
+            Box::new(|photons| two_pass(&s, name.clone(), photons)),
         )?);
+    }
+    let mut adaptive = scene_at(None)?;
+    adaptive.light.adaptive = Some(opts.adaptive);
+    runs.extend(ladder(
+        10_000,
+        Box::new(|photons| two_pass(&adaptive, ADAPTIVE.into(), photons)),
+    )?);
+    if opts.two_pass_only {
+        return Ok(finish(w, h, how, reference_seconds, counts, runs));
     }
     let mut fs = scene_at(None)?;
     runs.extend(ladder(
@@ -275,21 +316,54 @@ pub fn run(
             ))
         }),
     )?);
+    Ok(finish(w, h, how, reference_seconds, counts, runs))
+}
+
+/// The sweep of `runs`, with its times to error and adaptive-against-fixed rows.
+fn finish(
+    width: u32,
+    height: u32,
+    reference: String,
+    reference_seconds: f64,
+    pixels: (usize, usize),
+    runs: Vec<Run>,
+) -> Sweep {
     let (target_relmse, time_to_error) = times_to_error(&runs, |r| r.truth.diffuse.relmse);
     let (caustic_target_relmse, caustic_time_to_error) =
         times_to_error(&runs, |r| r.model.caustic.relmse);
-    Ok(Sweep {
-        width: w,
-        height: h,
-        reference: how,
+    let adaptive_vs_fixed = runs
+        .iter()
+        .filter(|a| a.method == ADAPTIVE)
+        .filter_map(|a| {
+            let best = runs
+                .iter()
+                .filter(|f| f.method.starts_with("two-pass (texel") && f.budget == a.budget)
+                .min_by(|x, y| x.model.caustic.relmse.total_cmp(&y.model.caustic.relmse))?;
+            Some(AdaptiveVsFixed {
+                photons: a.budget,
+                best_fixed: best.method.clone(),
+                fixed_relmse: best.model.caustic.relmse,
+                fixed_bytes: best.lightmap_bytes,
+                adaptive_relmse: a.model.caustic.relmse,
+                adaptive_bytes: a.lightmap_bytes,
+                error_ratio: a.model.caustic.relmse / best.model.caustic.relmse,
+                memory_ratio: a.lightmap_bytes as f64 / best.lightmap_bytes as f64,
+            })
+        })
+        .collect();
+    Sweep {
+        width,
+        height,
+        reference,
         reference_seconds,
-        pixels: counts,
+        pixels,
         runs,
         target_relmse,
         time_to_error,
         caustic_target_relmse,
         caustic_time_to_error,
-    })
+        adaptive_vs_fixed,
+    }
 }
 
 /// Curve names in first-appearance order.
@@ -314,6 +388,9 @@ fn times_to_error(runs: &[Run], err: impl Fn(&Run) -> f64) -> (f64, Vec<TimeToEr
             .fold(f64::INFINITY, f64::min)
     };
     let target = best("light tracing");
+    if !target.is_finite() {
+        return (f64::NAN, Vec::new());
+    }
     let time = |name: &str| -> Option<f64> {
         let pts: Vec<(f64, f64)> = runs
             .iter()
@@ -378,36 +455,53 @@ pub fn write(sweep: &Sweep, dir: &Path, title: &str) -> Result<()> {
     crate::image_io::write_atomically(&json_path, |tmp| {
         std::fs::write(tmp, &json).map_err(|e| Error::io(&json_path, e))
     })?;
-    type Pick = fn(&Run) -> f64;
-    let charts: [(&str, &str, Pick); 2] = [
-        ("chart", "diffuse pixels vs the truth", |r| {
-            r.truth.diffuse.relmse
-        }),
-        ("chart_caustic", "caustic pixels vs the model", |r| {
-            r.model.caustic.relmse
-        }),
+    type Pick = fn(&Run) -> (f64, f64);
+    let charts: [(&str, &str, &str, &str, Pick); 4] = [
+        (
+            "chart",
+            "error on diffuse pixels vs the truth",
+            "wall-clock seconds (whole render)",
+            "relative MSE",
+            |r| (r.seconds, r.truth.diffuse.relmse),
+        ),
+        (
+            "chart_caustic",
+            "error on caustic pixels vs the model",
+            "wall-clock seconds (whole render)",
+            "relative MSE",
+            |r| (r.seconds, r.model.caustic.relmse),
+        ),
+        (
+            "chart_photons",
+            "two-pass error on caustic pixels vs the model",
+            "photons",
+            "relative MSE",
+            |r| (r.budget as f64, r.model.caustic.relmse),
+        ),
+        (
+            "chart_memory",
+            "two-pass lightmap memory",
+            "photons",
+            "lightmap MB",
+            |r| (r.budget as f64, r.lightmap_bytes as f64 / (1 << 20) as f64),
+        ),
     ];
-    for (stem, what, pick) in charts {
+    for (stem, what, x, y, pick) in charts {
+        let two_pass_only = stem == "chart_photons" || stem == "chart_memory";
         let curves: Vec<crate::chart::Curve> = curves(&sweep.runs)
             .into_iter()
+            .filter(|name| !two_pass_only || name.starts_with("two-pass"))
             .map(|name| crate::chart::Curve {
                 points: sweep
                     .runs
                     .iter()
                     .filter(|r| r.method == name)
-                    .map(|r| (r.seconds, pick(r)))
+                    .map(pick)
                     .collect(),
                 name,
             })
             .collect();
-        crate::chart::write(
-            dir,
-            stem,
-            &format!("{title}: error on {what}"),
-            "wall-clock seconds (whole render)",
-            "relative MSE",
-            &curves,
-        )?;
+        crate::chart::write(dir, stem, &format!("{title}: {what}"), x, y, &curves)?;
     }
     Ok(())
 }

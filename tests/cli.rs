@@ -322,6 +322,9 @@ fn help_explains_every_render_flag() {
         "--forward-only",
         "--quiet",
         "--exposure",
+        "--adaptive",
+        "--lightmap-budget",
+        "--noise-target",
     ] {
         assert!(help.contains(flag), "render --help lacks {flag}");
     }
@@ -344,7 +347,78 @@ fn light(scene: &Path, out: &Path, extra: &[&str]) -> Output {
 
 #[test]
 fn light_shards_merge_to_the_single_run_and_inspect_reads_them() {
-    let dir = temp_dir("shards");
+    shards_merge_to_the_single_run("shards", &[]);
+}
+
+#[test]
+fn adaptive_shards_merge_to_the_single_run_and_render_as_it() {
+    let dir = shards_merge_to_the_single_run("adaptive-shards", &["--adaptive"]);
+    let (_, patches, _) = arvo::lightmap::read(&dir.join("merged.exr")).unwrap();
+    assert!(
+        patches[0].meta.tree.is_some(),
+        "the floor has adaptive texels"
+    );
+    // the stored adaptive lightmap renders exactly as the run that made it
+    let scene = dir.join("scene.toml");
+    let (direct, stored) = (dir.join("direct.exr"), dir.join("stored.exr"));
+    for (out, extra) in [
+        (
+            &direct,
+            vec!["--adaptive", "--photons", "100000", "--seed", "5"],
+        ),
+        (
+            &stored,
+            vec![
+                "--seed",
+                "5",
+                "--lightmaps",
+                dir.join("whole.exr").to_str().unwrap(),
+            ],
+        ),
+    ] {
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "-q",
+        ];
+        args.extend(extra);
+        let o = arvo(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (a, b) = (
+        arvo::image_io::read_exr(&direct).unwrap(),
+        arvo::image_io::read_exr(&stored).unwrap(),
+    );
+    assert_eq!(a.pixels, b.pixels);
+    // a fixed lightmap does not merge with an adaptive one
+    let fixed = dir.join("fixed.exr");
+    let o = light(&scene, &fixed, &["--photons", "100000", "--seed", "9"]);
+    assert!(o.status.success());
+    let o = arvo(&[
+        "merge",
+        fixed.to_str().unwrap(),
+        dir.join("a.exr").to_str().unwrap(),
+        "-o",
+        dir.join("mixed.exr").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("adaptive texels differ"));
+    assert!(!dir.join("mixed.exr").exists());
+    // budgets: none at all, and one below the coarsest adaptive lightmap, are refused
+    for (budget, message) in [("0", "lightmap.budget_mb"), ("0.000001", "below the")] {
+        let o = light(&scene, &dir.join("b.exr"), &["--lightmap-budget", budget]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(message), "{budget}: {err}");
+    }
+}
+
+/// Shoots `GOOD` whole and as two shards (with `flags`), merges the shards, checks the merge
+/// equals the whole run and that `inspect` reads it; returns the directory.
+fn shards_merge_to_the_single_run(name: &str, flags: &[&str]) -> PathBuf {
+    let dir = temp_dir(name);
     let scene = dir.join("scene.toml");
     std::fs::write(&scene, GOOD).unwrap();
     let (whole, a, b, merged) = (
@@ -354,10 +428,11 @@ fn light_shards_merge_to_the_single_run_and_inspect_reads_them() {
         dir.join("merged.exr"),
     );
     for (out, shard) in [(&whole, None), (&a, Some("0/2")), (&b, Some("1/2"))] {
-        let extra: Vec<&str> = match shard {
+        let mut extra: Vec<&str> = match shard {
             Some(s) => vec!["--photons", "100000", "--seed", "5", "--shard", s],
             None => vec!["--photons", "100000", "--seed", "5"],
         };
+        extra.extend_from_slice(flags);
         let o = light(&scene, out, &extra);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
@@ -418,6 +493,7 @@ fn light_shards_merge_to_the_single_run_and_inspect_reads_them() {
     assert!(dir.join("pngs/atlas.png").exists() && dir.join("pngs/patch_00000.png").exists());
     let o = arvo(&["inspect", merged.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("shapes[0] quad"));
+    dir
 }
 
 #[test]

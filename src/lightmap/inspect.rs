@@ -106,14 +106,37 @@ fn save(img: &image::RgbImage, path: &Path) -> Result<()> {
 }
 
 /// A patch's false-colour image (the largest irradiance channel), at most 1024 texels a side
-/// (larger patches are subsampled).
+/// (larger patches are subsampled). Adaptive texels are drawn at their finest level with
+/// their boundaries as grey lines, so the refinement shows.
 fn patch_image(p: &StoredPatch, peak: f32) -> image::RgbImage {
+    let colour = |e: &glam::Vec3A| image::Rgb(log_colour(e.max_element(), peak, DECADES));
+    if let Some(t) = &p.meta.tree {
+        let fine = |roots: u32| (roots as u64) << t.depth();
+        let (fw, fh) = (fine(t.w), fine(t.h));
+        let scale = (1024.0 / fw.max(fh) as f64).min(1.0);
+        let (w, h) = (
+            ((fw as f64 * scale).ceil() as u32).max(1),
+            ((fh as f64 * scale).ceil() as u32).max(1),
+        );
+        let leaf = |x: u32, y: u32| {
+            t.locate((x as f32 + 0.5) / w as f32, (y as f32 + 0.5) / h as f32)
+                .0
+        };
+        return image::RgbImage::from_fn(w, h, |x, y| {
+            let l = leaf(x, y);
+            let edge = (x > 0 && leaf(x - 1, y) != l) || (y > 0 && leaf(x, y - 1) != l);
+            if edge {
+                image::Rgb([128, 128, 128])
+            } else {
+                colour(&p.irradiance[l])
+            }
+        });
+    }
     let (pw, ph) = (p.meta.width, p.meta.height);
     let step = pw.max(ph).div_ceil(1024).max(1);
     let (w, h) = (pw.div_ceil(step), ph.div_ceil(step));
     image::RgbImage::from_fn(w as u32, h as u32, |x, y| {
-        let e = p.irradiance[(y as usize * step) * pw + x as usize * step].max_element();
-        image::Rgb(log_colour(e, peak, DECADES))
+        colour(&p.irradiance[(y as usize * step) * pw + x as usize * step])
     })
 }
 

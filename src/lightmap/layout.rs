@@ -4,6 +4,7 @@
 //! sub-triangles. Every surface has a front and a back set of patches (the back after the
 //! front), so light on one side never shows on the other.
 
+use super::quadtree::Quadtree;
 use crate::accel::PrimInfo;
 use crate::geometry::{Quad, Shape};
 use crate::sampling::to_frame;
@@ -82,6 +83,63 @@ pub struct Patch {
     pub first: usize,
     /// The bounded region of an infinite plane (planes only).
     pub region: Option<Quad>,
+    /// Its texels may be refined (uniform-area grids and cube faces).
+    pub refinable: bool,
+    /// Adaptive texels over the mapping's (u, v) square, replacing the mapping's own.
+    pub tree: Option<Quadtree>,
+}
+
+impl Patch {
+    /// Texels in the patch.
+    pub fn texels(&self) -> usize {
+        match &self.tree {
+            Some(t) => t.leaves(),
+            None => self.mapping.texels(),
+        }
+    }
+
+    /// A short name of its texel arrangement, for headers and tables.
+    pub fn describe(&self) -> String {
+        match &self.tree {
+            Some(t) => format!(
+                "adaptive {}x{} roots, {} texels, depth {}, over {}",
+                t.w,
+                t.h,
+                t.leaves(),
+                t.depth(),
+                self.mapping.describe()
+            ),
+            None => self.mapping.describe(),
+        }
+    }
+
+    /// (width, height) of its texel image: the mapping's, or for adaptive texels the
+    /// smallest near-square image that holds them (row-major, zero-padded).
+    pub fn image_size(&self) -> (u32, u32) {
+        match &self.tree {
+            Some(t) => padded_size(t.leaves()),
+            None => self.mapping.image_size(),
+        }
+    }
+
+    /// Root cells (w, h) and the level of the mapping's own texel size for adaptive texels
+    /// over this patch (None: not refinable): as few roots as keep texels near square.
+    pub fn root_grid(&self) -> Option<(u32, u32, u32)> {
+        let (w, h) = match self.mapping {
+            _ if !self.refinable => return None,
+            Mapping::Grid { w, h } => (w, h),
+            Mapping::CubeFace { n } => (n, n),
+            Mapping::Triangles { .. } => return None,
+        };
+        let level = w.min(h).ilog2();
+        Some((w.div_ceil(1 << level), h.div_ceil(1 << level), level))
+    }
+}
+
+/// The near-square image size that holds `n` texels.
+pub fn padded_size(n: usize) -> (u32, u32) {
+    let w = (n as f64).sqrt().ceil().max(1.0) as usize;
+    (w as u32, n.div_ceil(w).max(1) as u32)
 }
 
 /// Every patch of a scene and the area of every texel.
@@ -139,6 +197,8 @@ impl Layout {
                             mapping: Mapping::CubeFace { n },
                             first,
                             region: None,
+                            refinable: true,
+                            tree: None,
                         });
                     }
                 }
@@ -194,6 +254,8 @@ impl Layout {
                             mapping,
                             first,
                             region: None,
+                            refinable: false,
+                            tree: None,
                         });
                     }
                 }
@@ -217,6 +279,8 @@ impl Layout {
                         mapping: Mapping::Triangles { n, count },
                         first,
                         region: None,
+                        refinable: false,
+                        tree: None,
                     });
                 }
             }
@@ -235,7 +299,7 @@ impl Layout {
             let front = self.patches[j].clone();
             let first = self.areas.len();
             self.areas
-                .extend_from_within(front.first..front.first + front.mapping.texels());
+                .extend_from_within(front.first..front.first + front.texels());
             self.patches.push(Patch {
                 surface: format!("{}, back", front.surface),
                 first,
@@ -254,7 +318,55 @@ impl Layout {
             mapping: Mapping::Grid { w, h },
             first,
             region,
+            refinable: true,
+            tree: None,
         });
+    }
+
+    /// This layout with `trees[i]` (where Some) as the texels of patch i; texel areas follow
+    /// exactly from each leaf's share of its patch. Refused if a tree's patch is not
+    /// refinable or its roots are not the patch's `root_grid`.
+    pub fn refine(&self, trees: Vec<Option<Quadtree>>) -> Result<Layout, String> {
+        let mut out = Layout {
+            patches: Vec::with_capacity(self.patches.len()),
+            areas: Vec::new(),
+            texel_size: self.texel_size,
+        };
+        for (p, tree) in self.patches.iter().zip(trees) {
+            let fixed = &self.areas[p.first..p.first + p.texels()];
+            let first = out.areas.len();
+            match &tree {
+                None => out.areas.extend_from_slice(fixed),
+                Some(t) => {
+                    if p.tree.is_some() || p.root_grid().map(|g| (g.0, g.1)) != Some((t.w, t.h)) {
+                        return Err(format!(
+                            "{}: no adaptive texels of {}x{} roots fit its {}",
+                            p.surface,
+                            t.w,
+                            t.h,
+                            p.describe()
+                        ));
+                    }
+                    let total: f64 = fixed.iter().map(|&a| a as f64).sum();
+                    let cube = matches!(p.mapping, Mapping::CubeFace { .. });
+                    let radius2 = total / (2.0 * std::f64::consts::PI / 3.0);
+                    out.areas.extend(t.leaf_cells().into_iter().map(|c| {
+                        let r = c.rect(t.w, t.h);
+                        (if cube {
+                            radius2 * rect_solid_angle(r)
+                        } else {
+                            total * (r[2] - r[0]) * (r[3] - r[1])
+                        }) as f32
+                    }));
+                }
+            }
+            out.patches.push(Patch {
+                first,
+                tree: tree.or_else(|| p.tree.clone()),
+                ..p.clone()
+            });
+        }
+        Ok(out)
     }
 
     /// Total texels.
@@ -334,6 +446,9 @@ impl Layout {
     #[inline]
     pub fn texel(&self, patch: usize, local: u32, u: f32, v: f32) -> usize {
         let p = &self.patches[patch];
+        if let Some(t) = &p.tree {
+            return p.first + t.locate(u, v).0;
+        }
         let cell = |x: f32, n: u32| ((x * n as f32) as i64).clamp(0, n as i64 - 1) as usize;
         p.first
             + match p.mapping {
@@ -343,11 +458,39 @@ impl Layout {
             }
     }
 
+    /// Per-node means of a per-texel field for every adaptive patch (empty for the others),
+    /// for `filtered`.
+    pub fn node_means(&self, field: &[Vec3A]) -> Vec<Vec<Vec3A>> {
+        self.patches
+            .iter()
+            .map(|p| match &p.tree {
+                Some(t) => {
+                    let range = p.first..p.first + t.leaves();
+                    t.node_means(&field[range.clone()], &self.areas[range])
+                }
+                None => Vec::new(),
+            })
+            .collect()
+    }
+
     /// Value of a per-texel field at (u, v) of `patch`: bilinear between texel centres on grids
     /// and cube faces (clamped at the patch edges), the texel's own value on mesh triangles.
+    /// Adaptive texels read `nodes` (`node_means` of the field) at the level of the leaf
+    /// under (u, v) (`Quadtree::filtered`).
     #[inline]
-    pub fn filtered(&self, field: &[Vec3A], patch: usize, local: u32, u: f32, v: f32) -> Vec3A {
+    pub fn filtered(
+        &self,
+        field: &[Vec3A],
+        nodes: &[Vec<Vec3A>],
+        patch: usize,
+        local: u32,
+        u: f32,
+        v: f32,
+    ) -> Vec3A {
         let p = &self.patches[patch];
+        if let Some(t) = &p.tree {
+            return t.filtered(&nodes[patch], u, v);
+        }
         let (w, h) = match p.mapping {
             Mapping::Grid { w, h } => (w, h),
             Mapping::CubeFace { n } => (n, n),
@@ -450,10 +593,15 @@ fn cube_coords(d: Vec3A) -> (usize, f32, f32) {
 
 /// Solid angle of texel (i, j) of an n x n cube-map face (exact).
 fn cube_texel_solid_angle(n: u32, i: u32, j: u32) -> f32 {
+    let at = |k: u32| k as f64 / n as f64;
+    rect_solid_angle([at(i), at(j), at(i + 1), at(j + 1)]) as f32
+}
+
+/// Solid angle of the rectangle (u0, v0, u1, v1) of a cube-map face's [0, 1]^2 (exact).
+fn rect_solid_angle(r: [f64; 4]) -> f64 {
     let corner = |x: f64, y: f64| (x * y).atan2((x * x + y * y + 1.0).sqrt());
-    let at = |k: u32| -1.0 + 2.0 * k as f64 / n as f64;
-    let (x0, x1, y0, y1) = (at(i), at(i + 1), at(j), at(j + 1));
-    (corner(x1, y1) - corner(x0, y1) - corner(x1, y0) + corner(x0, y0)) as f32
+    let [x0, y0, x1, y1] = r.map(|c| 2.0 * c - 1.0);
+    corner(x1, y1) - corner(x0, y1) - corner(x1, y0) + corner(x0, y0)
 }
 
 /// (a, b) of `p` along the quad's edges.

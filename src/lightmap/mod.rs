@@ -2,11 +2,13 @@
 //! deposits, as exact fixed-point sums (so batches, threads and shards add up bit for bit), and
 //! the irradiance E = flux / (photons x texel area) the eye pass reads.
 
+pub mod adaptive;
 pub mod inspect;
 mod layout;
+pub mod quadtree;
 mod store;
 
-pub use layout::{Layout, Mapping, NO_PATCH, Patch};
+pub use layout::{Layout, Mapping, NO_PATCH, Patch, padded_size};
 pub use store::{Header, PatchMeta, StoredPatch, read, write, write_patches};
 
 use glam::Vec3A;

@@ -3,6 +3,7 @@
 //! (`quanta.R.hi`/`.lo`, ... as u32 pairs) that make reloads and merges bit-exact. Header
 //! attributes name the scene hash, photon count, photon streams, flux quantum and arvo version.
 
+use super::quadtree::Quadtree;
 use super::{Layout, Lightmap, coalesce};
 use crate::error::{Error, Result};
 use exr::prelude::*;
@@ -31,6 +32,17 @@ pub struct PatchMeta {
     pub height: usize,
     /// Index of its first texel in the lightmap.
     pub first: usize,
+    /// Its adaptive texels (the image holds the leaves row-major, zero-padded).
+    pub tree: Option<Quadtree>,
+}
+
+impl PatchMeta {
+    /// Texels it holds (less than width x height where adaptive texels are padded).
+    pub fn texels(&self) -> usize {
+        self.tree
+            .as_ref()
+            .map_or(self.width * self.height, |t| t.leaves())
+    }
 }
 
 impl PatchMeta {
@@ -40,13 +52,14 @@ impl PatchMeta {
             .patches
             .iter()
             .map(|p| {
-                let (w, h) = p.mapping.image_size();
+                let (w, h) = p.image_size();
                 PatchMeta {
                     surface: p.surface.clone(),
-                    mapping: p.mapping.describe(),
+                    mapping: p.describe(),
                     width: w as usize,
                     height: h as usize,
                     first: p.first,
+                    tree: p.tree.clone(),
                 }
             })
             .collect()
@@ -99,41 +112,55 @@ pub fn write_patches(
         .enumerate()
         .map(|(i, p)| {
             let (w, h) = (p.width, p.height);
-            let range = p.first..p.first + w * h;
+            let range = p.first..p.first + p.texels();
             let mut attrs = LayerAttributes::named(format!("patch_{i:05}").as_str());
             attrs
                 .other
                 .insert(Text::from("patch"), AttributeValue::I32(i as i32));
             attrs.other.insert(Text::from("surface"), text(&p.surface));
             attrs.other.insert(Text::from("mapping"), text(&p.mapping));
+            if let Some(t) = &p.tree {
+                attrs
+                    .other
+                    .insert(Text::from("tree_roots"), text(&format!("{}x{}", t.w, t.h)));
+                attrs.other.insert(Text::from("tree"), text(&t.to_hex()));
+            }
+            // adaptive texels fill their near-square image row by row, the rest zero
+            let pad = w * h - p.texels();
+            let f32s = |f: &dyn Fn(usize) -> f32| {
+                FlatSamples::F32(
+                    range
+                        .clone()
+                        .map(f)
+                        .chain(std::iter::repeat_n(0.0, pad))
+                        .collect(),
+                )
+            };
+            let u32s = |f: &dyn Fn(usize) -> u32| {
+                FlatSamples::U32(
+                    range
+                        .clone()
+                        .map(f)
+                        .chain(std::iter::repeat_n(0, pad))
+                        .collect(),
+                )
+            };
             let mut channels = vec![
-                AnyChannel::new(
-                    "R",
-                    FlatSamples::F32(e[range.clone()].iter().map(|v| v.x).collect()),
-                ),
-                AnyChannel::new(
-                    "G",
-                    FlatSamples::F32(e[range.clone()].iter().map(|v| v.y).collect()),
-                ),
-                AnyChannel::new(
-                    "B",
-                    FlatSamples::F32(e[range.clone()].iter().map(|v| v.z).collect()),
-                ),
-                AnyChannel::new("area", FlatSamples::F32(areas[range.clone()].to_vec())),
-                AnyChannel::new(
-                    "count",
-                    FlatSamples::U32(lightmap.counts[range.clone()].to_vec()),
-                ),
+                AnyChannel::new("R", f32s(&|t| e[t].x)),
+                AnyChannel::new("G", f32s(&|t| e[t].y)),
+                AnyChannel::new("B", f32s(&|t| e[t].z)),
+                AnyChannel::new("area", f32s(&|t| areas[t])),
+                AnyChannel::new("count", u32s(&|t| lightmap.counts[t])),
             ];
             for (c, name) in ["R", "G", "B"].iter().enumerate() {
-                let q = &lightmap.quanta[range.clone()];
+                let q = &lightmap.quanta;
                 channels.push(AnyChannel::new(
                     format!("quanta.{name}.hi").as_str(),
-                    FlatSamples::U32(q.iter().map(|v| (v[c] >> 32) as u32).collect()),
+                    u32s(&|t| (q[t][c] >> 32) as u32),
                 ));
                 channels.push(AnyChannel::new(
                     format!("quanta.{name}.lo").as_str(),
-                    FlatSamples::U32(q.iter().map(|v| v[c] as u32).collect()),
+                    u32s(&|t| q[t][c] as u32),
                 ));
             }
             Layer::new(
@@ -230,7 +257,34 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
     };
     let mut patches = Vec::new();
     for (i, layer) in image.layer_data.iter().enumerate() {
-        let n = layer.size.area();
+        let attr = |key: &str| match layer.attributes.other.get(&Text::from(key)) {
+            Some(AttributeValue::Text(t)) => Some(t.to_string()),
+            _ => None,
+        };
+        let tree = match (attr("tree_roots"), attr("tree")) {
+            (None, None) => None,
+            (Some(roots), Some(bits)) => {
+                let (w, h) = roots
+                    .split_once('x')
+                    .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
+                    .ok_or_else(|| bad(format!("layer {i}: tree_roots {roots:?} is not WxH")))?;
+                let t =
+                    Quadtree::from_hex(w, h, &bits).map_err(|m| bad(format!("layer {i}: {m}")))?;
+                let (pw, ph) = super::padded_size(t.leaves());
+                if (pw as usize, ph as usize) != (layer.size.width(), layer.size.height()) {
+                    return Err(bad(format!(
+                        "layer {i}: {} adaptive texels do not fill a {}x{} image",
+                        t.leaves(),
+                        layer.size.width(),
+                        layer.size.height()
+                    )));
+                }
+                Some(t)
+            }
+            _ => return Err(bad(format!("layer {i}: tree_roots and tree come together"))),
+        };
+        let size = layer.size.area();
+        let n = tree.as_ref().map_or(size, |t| t.leaves());
         let channel = |name: &str| {
             layer
                 .channel_data
@@ -240,11 +294,11 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
                 .map(|c| &c.sample_data)
         };
         let f32s = |name: &str| match channel(name) {
-            Some(FlatSamples::F32(v)) if v.len() == n => Ok(v.clone()),
+            Some(FlatSamples::F32(v)) if v.len() == size => Ok(v[..n].to_vec()),
             _ => Err(bad(format!("layer {i}: f32 channel {name} missing"))),
         };
         let u32s = |name: &str| match channel(name) {
-            Some(FlatSamples::U32(v)) if v.len() == n => Ok(v.clone()),
+            Some(FlatSamples::U32(v)) if v.len() == size => Ok(v[..n].to_vec()),
             _ => Err(bad(format!("layer {i}: u32 channel {name} missing"))),
         };
         let (r, g, b, areas) = (f32s("R")?, f32s("G")?, f32s("B")?, f32s("area")?);
@@ -258,14 +312,8 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
                 q[k][c] = (hi[k] as u64) << 32 | lo[k] as u64;
             }
         }
-        let surface = match layer.attributes.other.get(&Text::from("surface")) {
-            Some(AttributeValue::Text(t)) => t.to_string(),
-            _ => format!("layer {i}"),
-        };
-        let mapping = match layer.attributes.other.get(&Text::from("mapping")) {
-            Some(AttributeValue::Text(t)) => t.to_string(),
-            _ => String::new(),
-        };
+        let surface = attr("surface").unwrap_or_else(|| format!("layer {i}"));
+        let mapping = attr("mapping").unwrap_or_default();
         patches.push(StoredPatch {
             meta: PatchMeta {
                 surface,
@@ -273,6 +321,7 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
                 width: layer.size.width(),
                 height: layer.size.height(),
                 first: lightmap.quanta.len(),
+                tree,
             },
             irradiance: (0..n).map(|k| Vec3A::new(r[k], g[k], b[k])).collect(),
             areas,

@@ -5,6 +5,7 @@ use super::{Camera, Light, LightSettings, Material, RenderSettings, Scene, load_
 use crate::accel::{Accel, Motion, NO_NORMALS, PrimInfo};
 use crate::error::{Error, Result};
 use crate::lightmap::Layout;
+use crate::lightmap::adaptive::Adaptive;
 type Checked<T> = std::result::Result<T, String>;
 
 /// Default lightmap texel size: the bounded geometry's diagonal over this.
@@ -211,6 +212,10 @@ impl<'a> Builder<'a> {
         let light = LightSettings {
             photons: file.lightmap.photons,
             max_depth: file.lightmap.max_depth,
+            adaptive: file
+                .lightmap
+                .adaptive
+                .then(|| Adaptive::from_mb(file.lightmap.budget_mb, file.lightmap.noise_target)),
         };
         light.validate()?;
         let bounds = self

@@ -90,6 +90,11 @@ impl Default for RenderFile {
     }
 }
 
+/// Default memory budget of adaptive lightmaps (MB).
+pub const DEFAULT_BUDGET_MB: f64 = 64.0;
+/// Default relative noise an adaptive texel may keep.
+pub const DEFAULT_NOISE_TARGET: f64 = 1.0;
+
 /// `[lightmap]`: the light pass's photon budget and the lightmaps' resolution.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -100,6 +105,12 @@ pub struct LightmapFile {
     pub max_depth: u32,
     /// Texel edge length in metres (default: the scene's bounding-box diagonal / 1500).
     pub texel_size: Option<f32>,
+    /// Adaptive texels: quadtrees refined where a pilot batch finds structure.
+    pub adaptive: bool,
+    /// Most megabytes adaptive lightmaps may take.
+    pub budget_mb: f64,
+    /// Relative noise an adaptive texel may keep.
+    pub noise_target: f64,
 }
 
 impl Default for LightmapFile {
@@ -108,6 +119,9 @@ impl Default for LightmapFile {
             photons: 2_000_000,
             max_depth: 64,
             texel_size: None,
+            adaptive: false,
+            budget_mb: DEFAULT_BUDGET_MB,
+            noise_target: DEFAULT_NOISE_TARGET,
         }
     }
 }

@@ -11,6 +11,7 @@ mod settings;
 
 pub use build::{load, load_with, parse, parse_with};
 pub use camera::Camera;
+pub use file::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET};
 pub use light::Light;
 pub use material::Material;
 pub use mesh::{Mesh, load_obj, placement};

@@ -1,5 +1,7 @@
 //! Render settings and their limits.
 
+use crate::lightmap::adaptive::Adaptive;
+
 /// Image size and sampling. Checked by `validate` after any override.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
@@ -79,7 +81,12 @@ pub struct LightSettings {
     pub photons: u64,
     /// Most specular bounces of a photon.
     pub max_depth: u32,
+    /// Adaptive texels and how far they refine (None: the fixed texels).
+    pub adaptive: Option<Adaptive>,
 }
+
+/// Largest accepted adaptive lightmap budget (MB).
+pub const MAX_BUDGET_MB: f64 = 65536.0;
 
 /// Largest accepted photon budget.
 pub const MAX_PHOTONS: u64 = 1 << 40;
@@ -98,6 +105,20 @@ impl LightSettings {
                 "lightmap.max_depth: expected 1 to {MAX_DEPTH}, got {}",
                 self.max_depth
             ));
+        }
+        if let Some(a) = self.adaptive {
+            let mb = a.budget_bytes as f64 / (1 << 20) as f64;
+            if !(a.budget_bytes > 0 && mb <= MAX_BUDGET_MB) {
+                return Err(format!(
+                    "lightmap.budget_mb: expected more than 0 and at most {MAX_BUDGET_MB} MB, got {mb}"
+                ));
+            }
+            if !(a.noise_target > 0.0 && a.noise_target <= 1.0) {
+                return Err(format!(
+                    "lightmap.noise_target: expected a number in (0, 1], got {}",
+                    a.noise_target
+                ));
+            }
         }
         Ok(())
     }

@@ -1,0 +1,370 @@
+//! Adaptive lightmaps: where a pilot batch of photons says a refinable patch holds structure
+//! that its texels would blur, its quadtree is split, best split first, until no split pays
+//! or the memory budget is spent. Patches no photon reached keep only their root cells.
+//!
+//! A split of a cell into four pays when the bias it removes exceeds the noise it adds. With
+//! S_i and Q_i the pilot's flux sums and sums of squared photon flux in the children
+//! (S = sum S_i, Q = sum Q_i) and s = photons / pilot photons, the full run's unsplit estimate
+//! errs on the children by sum (mu_i - mu/4)^2 ~ s^2 (D - 3Q/4), D = sum (S_i - S/4)^2 (the
+//! pilot's D less its expected noise), while splitting adds variance 3/4 s Q (the pilot is
+//! independent of the run's photons). So a cell is
+//! split when D > 3/4 Q (1 + 1/s) plus `SIGNIFICANCE` standard deviations of D under
+//! uniformity (sqrt(6)/4 Q), judged at the children and, for structure finer than them, at
+//! the grandchildren; never below `noise_target` (each child must expect 1/target^2 photons)
+//! nor below `FINER` levels under the fixed texel size.
+
+use super::Layout;
+use super::inspect::TEXEL_BYTES;
+use super::quadtree::{Cell, Quadtree};
+use std::collections::{BinaryHeap, HashMap, HashSet};
+
+/// Levels the refinement may go below the scene's fixed texel size.
+pub const FINER: u32 = 3;
+/// Standard deviations above uniform noise a cell's spread must reach to be split.
+const SIGNIFICANCE: f64 = 2.0;
+/// Fewest pilot photons in a cell for its spread to be judged.
+const MIN_PILOT: u64 = 4;
+/// Bytes a quadtree node takes.
+pub const NODE_BYTES: usize = 4;
+
+/// How far refinement goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adaptive {
+    /// Most bytes the lightmap's texels and trees may take.
+    pub budget_bytes: usize,
+    /// Relative noise a texel may keep: a child must expect at least 1/target^2 photons.
+    pub noise_target: f64,
+}
+
+impl Adaptive {
+    /// A budget of `mb` megabytes (a non-finite or negative one becomes 0, which validation
+    /// refuses) and a noise target.
+    pub fn from_mb(mb: f64, noise_target: f64) -> Adaptive {
+        Adaptive {
+            budget_bytes: if mb.is_finite() && mb > 0.0 {
+                (mb * MB).min(usize::MAX as f64 / 2.0) as usize
+            } else {
+                0
+            },
+            noise_target,
+        }
+    }
+}
+
+/// A pilot photon's landing in a patch: (u, v) and its flux, all channels summed, in quanta.
+#[derive(Clone, Copy, Debug)]
+pub struct PilotPoint {
+    /// Patch index.
+    pub patch: u32,
+    /// Patch coordinate.
+    pub u: f32,
+    /// Patch coordinate.
+    pub v: f32,
+    /// Flux in quanta (summed over channels).
+    pub flux: u64,
+}
+
+/// A cell that may be split.
+struct Candidate {
+    priority: f64,
+    patch: usize,
+    cell: Cell,
+}
+
+impl PartialEq for Candidate {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for Candidate {}
+impl PartialOrd for Candidate {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Candidate {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        // highest priority first; ties in a fixed order of patch and cell
+        self.priority
+            .total_cmp(&o.priority)
+            .then_with(|| (o.patch, o.cell).cmp(&(self.patch, self.cell)))
+    }
+}
+
+/// Memory (bytes) of a layout's texels and trees.
+pub fn bytes(layout: &Layout) -> usize {
+    layout.texels() * TEXEL_BYTES
+        + layout
+            .patches
+            .iter()
+            .filter_map(|p| p.tree.as_ref())
+            .map(|t| t.nodes() * NODE_BYTES)
+            .sum::<usize>()
+}
+
+/// The quadtree of every refinable patch of `layout` (None for the others) from the pilot's
+/// landings, `scale` = photons of the whole run / pilot photons. Deterministic in the points'
+/// order. Refused if the budget cannot hold even the coarsest adaptive lightmap.
+pub fn trees(
+    layout: &Layout,
+    pilot: &[PilotPoint],
+    scale: f64,
+    opts: &Adaptive,
+) -> Result<Vec<Option<Quadtree>>, String> {
+    let grids: Vec<Option<(u32, u32, u32)>> =
+        layout.patches.iter().map(|p| p.root_grid()).collect();
+    let mut used: usize = layout
+        .patches
+        .iter()
+        .zip(&grids)
+        .map(|(p, g)| match g {
+            Some((w, h, _)) => (w * h) as usize * (TEXEL_BYTES + NODE_BYTES),
+            None => p.texels() * TEXEL_BYTES,
+        })
+        .sum();
+    if used > opts.budget_bytes {
+        return Err(format!(
+            "a lightmap budget of {:.3} MB is below the {:.3} MB the coarsest adaptive lightmap of this scene needs",
+            opts.budget_bytes as f64 / MB,
+            used as f64 / MB
+        ));
+    }
+    let mut points: Vec<Vec<(f32, f32, u64)>> = vec![Vec::new(); layout.patches.len()];
+    for p in pilot {
+        if grids[p.patch as usize].is_some() {
+            points[p.patch as usize].push((p.u, p.v, p.flux));
+        }
+    }
+    let mut r = Refiner {
+        grids: &grids,
+        areas: layout
+            .patches
+            .iter()
+            .map(|p| {
+                layout.areas[p.first..p.first + p.texels()]
+                    .iter()
+                    .map(|&a| a as f64)
+                    .sum()
+            })
+            .collect(),
+        judge: Judge {
+            scale,
+            min_photons: 1.0 / opts.noise_target.powi(2),
+        },
+        ranges: vec![HashMap::new(); layout.patches.len()],
+        splits: vec![HashSet::new(); layout.patches.len()],
+        heap: BinaryHeap::new(),
+        points,
+    };
+    for (patch, g) in grids.iter().enumerate() {
+        let Some((w, h, _)) = *g else { continue };
+        let pts = &mut r.points[patch];
+        let root_of = |&(u, v, _): &(f32, f32, u64)| cell_index(v, h) * w + cell_index(u, w);
+        pts.sort_by_key(root_of);
+        let mut roots = Vec::new();
+        let mut start = 0;
+        while start < pts.len() {
+            let root = root_of(&pts[start]);
+            let end = start + pts[start..].partition_point(|p| root_of(p) == root);
+            roots.push((root, start..end));
+            start = end;
+        }
+        for (root, range) in roots {
+            let cell = Cell {
+                depth: 0,
+                x: root % w,
+                y: root / w,
+            };
+            r.ranges[patch].insert(cell, range);
+            r.consider(patch, cell);
+        }
+    }
+    const SPLIT_BYTES: usize = 3 * TEXEL_BYTES + 4 * NODE_BYTES;
+    while let Some(c) = r.heap.pop() {
+        if r.splits[c.patch].contains(&c.cell) {
+            continue;
+        }
+        let mut needed = Vec::new();
+        r.balanced_closure(c.patch, c.cell, &mut needed);
+        if used + needed.len() * SPLIT_BYTES > opts.budget_bytes {
+            break;
+        }
+        used += needed.len() * SPLIT_BYTES;
+        for cell in needed {
+            r.split(c.patch, cell);
+        }
+    }
+    Ok(grids
+        .iter()
+        .zip(&r.splits)
+        .map(|(g, s)| g.map(|(w, h, _)| Quadtree::from_splits(w, h, |c| s.contains(&c))))
+        .collect())
+}
+
+/// The refinement in progress.
+struct Refiner<'a> {
+    /// Root grid (w, h, fixed-texel level) of each patch (None: not refinable).
+    grids: &'a [Option<(u32, u32, u32)>],
+    /// Area (m^2) of each patch.
+    areas: Vec<f64>,
+    judge: Judge,
+    /// Pilot points of each patch, each leaf's contiguous.
+    points: Vec<Vec<(f32, f32, u64)>>,
+    /// Each leaf's points.
+    ranges: Vec<HashMap<Cell, std::ops::Range<usize>>>,
+    /// Split cells of each patch.
+    splits: Vec<HashSet<Cell>>,
+    heap: BinaryHeap<Candidate>,
+}
+
+impl Refiner<'_> {
+    /// Queues leaf `cell` if splitting it pays.
+    fn consider(&mut self, patch: usize, cell: Cell) {
+        let Some((w, h, level)) = self.grids[patch] else {
+            return;
+        };
+        let Some(range) = self.ranges[patch].get(&cell) else {
+            return;
+        };
+        if cell.depth >= level + FINER {
+            return;
+        }
+        let pts = &self.points[patch][range.clone()];
+        if let Some(priority) = self.judge.priority(pts, cell, (w, h), self.areas[patch]) {
+            self.heap.push(Candidate {
+                priority,
+                patch,
+                cell,
+            });
+        }
+    }
+
+    /// Splits leaf `cell`: its points go to its children, which are considered in turn.
+    fn split(&mut self, patch: usize, cell: Cell) {
+        let Some((w, h, _)) = self.grids[patch] else {
+            return;
+        };
+        self.splits[patch].insert(cell);
+        if let Some(range) = self.ranges[patch].remove(&cell) {
+            let start = range.start;
+            let pts = &mut self.points[patch][range];
+            let child = |&(u, v, _): &(f32, f32, u64)| {
+                let (x, y) = sub_cell(u, v, cell, (w, h), 2);
+                x + 2 * y
+            };
+            pts.sort_by_key(child);
+            let mut from = start;
+            for (q, c) in cell.children().into_iter().enumerate() {
+                let to = start + pts.partition_point(|p| child(p) <= q);
+                if to > from {
+                    self.ranges[patch].insert(c, from..to);
+                }
+                from = to;
+            }
+        }
+        for c in cell.children() {
+            self.consider(patch, c);
+        }
+    }
+
+    /// The cells to split, parents first, so that splitting `cell` keeps the tree balanced:
+    /// no leaf beside (or diagonal to) another more than one level deeper, so the filter
+    /// (`Quadtree::filtered`) never reads across a jump of more than one level.
+    fn balanced_closure(&self, patch: usize, cell: Cell, out: &mut Vec<Cell>) {
+        if self.splits[patch].contains(&cell) || out.contains(&cell) {
+            return;
+        }
+        let Some((w, h, _)) = self.grids[patch] else {
+            return;
+        };
+        if cell.depth > 0 {
+            let (nw, nh) = ((w as i64) << cell.depth, (h as i64) << cell.depth);
+            for dy in -1..=1i64 {
+                for dx in -1..=1i64 {
+                    let (x, y) = (cell.x as i64 + dx, cell.y as i64 + dy);
+                    if (dx, dy) != (0, 0) && (0..nw).contains(&x) && (0..nh).contains(&y) {
+                        let parent = Cell {
+                            depth: cell.depth - 1,
+                            x: (x / 2) as u32,
+                            y: (y / 2) as u32,
+                        };
+                        self.balanced_closure(patch, parent, out);
+                    }
+                }
+            }
+        }
+        out.push(cell);
+    }
+}
+
+/// The (x, y) of (u, v) on a k x k grid over `cell` of a tree with `w` x `h` roots.
+fn sub_cell(u: f32, v: f32, cell: Cell, (w, h): (u32, u32), k: u64) -> (usize, usize) {
+    let at = |t: f32, roots: u32, c: u32| {
+        let n = (roots as u64) << cell.depth;
+        let x = (t as f64 * (n * k) as f64).max(0.0) as u64;
+        (x.clamp(k * c as u64, k * c as u64 + k - 1) - k * c as u64) as usize
+    };
+    (at(u, w, cell.x), at(v, h, cell.y))
+}
+
+const MB: f64 = (1 << 20) as f64;
+
+/// Root cell (or cell on any level, with `n` cells) holding coordinate `x`.
+fn cell_index(x: f32, n: u32) -> u32 {
+    ((x * n as f32).max(0.0) as u32).min(n - 1)
+}
+
+/// The split rule.
+struct Judge {
+    scale: f64,
+    min_photons: f64,
+}
+
+impl Judge {
+    /// The priority of splitting `cell` with pilot points `pts`, or None if it does not pay.
+    fn priority(
+        &self,
+        pts: &[(f32, f32, u64)],
+        cell: Cell,
+        (w, h): (u32, u32),
+        patch_area: f64,
+    ) -> Option<f64> {
+        if (pts.len() as u64) < MIN_PILOT {
+            return None;
+        }
+        let (mut s16, mut q_sum) = ([0f64; 16], 0f64);
+        for &(u, v, f) in pts {
+            let (gx, gy) = sub_cell(u, v, cell, (w, h), 4);
+            s16[gy * 4 + gx] += f as f64;
+            q_sum += (f as f64).powi(2);
+        }
+        let s: f64 = s16.iter().sum();
+        if s <= 0.0 || self.scale * s * s / q_sum < 4.0 * self.min_photons {
+            return None;
+        }
+        let s4: [f64; 4] = std::array::from_fn(|q| {
+            let (cx, cy) = (2 * (q % 2), 2 * (q / 2));
+            s16[cy * 4 + cx]
+                + s16[cy * 4 + cx + 1]
+                + s16[(cy + 1) * 4 + cx]
+                + s16[(cy + 1) * 4 + cx + 1]
+        });
+        let noise = 1.0 + 1.0 / self.scale;
+        let spread = |sums: &[f64]| {
+            let mean = s / sums.len() as f64;
+            sums.iter().map(|x| (x - mean).powi(2)).sum::<f64>()
+        };
+        // D's mean and standard deviation under uniformity, over Q: (k-1)/k and sqrt(2(k-1))/k
+        let gain = |d: f64, k: f64| {
+            let (mean, sd) = ((k - 1.0) / k * q_sum, (2.0 * (k - 1.0)).sqrt() / k * q_sum);
+            (d > mean * noise + SIGNIFICANCE * sd).then_some(d - mean * noise)
+        };
+        let best = match (gain(spread(&s4), 4.0), gain(spread(&s16), 16.0)) {
+            (None, None) => return None,
+            (a, b) => a.unwrap_or(0.0).max(b.unwrap_or(0.0) / 4.0),
+        };
+        let r = cell.rect(w, h);
+        let child_area = 0.25 * patch_area * (r[2] - r[0]) * (r[3] - r[1]);
+        Some(best / child_area.max(f64::MIN_POSITIVE))
+    }
+}

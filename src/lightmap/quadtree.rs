@@ -1,0 +1,348 @@
+//! Variable-resolution texels: a `w` x `h` grid of root cells over a patch's (u, v) square,
+//! each the root of a quadtree whose leaves are the texels. Leaves are numbered in preorder,
+//! so the tree is stored as one split bit per node (`to_hex` / `from_hex`).
+
+use glam::Vec3A;
+
+/// Flag of a node that is a leaf (its low bits: the leaf's texel index).
+const LEAF: u32 = 1 << 31;
+
+/// Deepest level a tree may have below its roots.
+pub const MAX_DEPTH: u32 = 20;
+
+/// A patch's quadtree texels.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Quadtree {
+    /// Root cells along u.
+    pub w: u32,
+    /// Root cells along v.
+    pub h: u32,
+    /// Roots first (row-major), then children four at a time ((0,0), (1,0), (0,1), (1,1));
+    /// a node is `LEAF | texel` or the index of its first child.
+    nodes: Vec<u32>,
+    leaves: u32,
+    depth: u32,
+}
+
+/// A node: its level below the roots and its cell (x, y) on that level's `w 2^d` x `h 2^d` grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Cell {
+    /// Level (0: a root).
+    pub depth: u32,
+    /// Column on its level.
+    pub x: u32,
+    /// Row on its level.
+    pub y: u32,
+}
+
+impl Cell {
+    /// Its four children, in node order.
+    pub fn children(self) -> [Cell; 4] {
+        std::array::from_fn(|q| Cell {
+            depth: self.depth + 1,
+            x: 2 * self.x + (q as u32 & 1),
+            y: 2 * self.y + (q as u32 >> 1),
+        })
+    }
+
+    /// Its (u0, v0, u1, v1) rectangle in a tree with `w` x `h` roots.
+    pub fn rect(self, w: u32, h: u32) -> [f64; 4] {
+        let (sx, sy) = (
+            (w as f64) * 2f64.powi(self.depth as i32),
+            (h as f64) * 2f64.powi(self.depth as i32),
+        );
+        [
+            self.x as f64 / sx,
+            self.y as f64 / sy,
+            (self.x + 1) as f64 / sx,
+            (self.y + 1) as f64 / sy,
+        ]
+    }
+}
+
+impl Quadtree {
+    /// The tree with `w` x `h` roots whose cells `split` says to divide, built in preorder.
+    pub fn from_splits(w: u32, h: u32, mut split: impl FnMut(Cell) -> bool) -> Quadtree {
+        let mut t = Quadtree {
+            w,
+            h,
+            nodes: vec![0; (w * h) as usize],
+            leaves: 0,
+            depth: 0,
+        };
+        for r in 0..w * h {
+            let root = Cell {
+                depth: 0,
+                x: r % w,
+                y: r / w,
+            };
+            t.grow(r as usize, root, &mut split);
+        }
+        t
+    }
+
+    fn grow(&mut self, slot: usize, cell: Cell, split: &mut impl FnMut(Cell) -> bool) {
+        if split(cell) && cell.depth < MAX_DEPTH {
+            let first = self.nodes.len();
+            self.nodes.extend([0; 4]);
+            self.nodes[slot] = first as u32;
+            for (q, child) in cell.children().into_iter().enumerate() {
+                self.grow(first + q, child, split);
+            }
+        } else {
+            self.nodes[slot] = LEAF | self.leaves;
+            self.leaves += 1;
+            self.depth = self.depth.max(cell.depth);
+        }
+    }
+
+    /// Texels (leaves).
+    pub fn leaves(&self) -> usize {
+        self.leaves as usize
+    }
+
+    /// Nodes (inner and leaves).
+    pub fn nodes(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Deepest leaf level.
+    pub fn depth(&self) -> u32 {
+        self.depth
+    }
+
+    /// Every leaf's cell, in texel order.
+    pub fn leaf_cells(&self) -> Vec<Cell> {
+        let mut out = vec![
+            Cell {
+                depth: 0,
+                x: 0,
+                y: 0
+            };
+            self.leaves()
+        ];
+        let mut stack: Vec<(u32, Cell)> = (0..self.w * self.h)
+            .rev()
+            .map(|r| {
+                let cell = Cell {
+                    depth: 0,
+                    x: r % self.w,
+                    y: r / self.w,
+                };
+                (self.nodes[r as usize], cell)
+            })
+            .collect();
+        while let Some((node, cell)) = stack.pop() {
+            if node & LEAF != 0 {
+                out[(node & !LEAF) as usize] = cell;
+            } else {
+                for (q, child) in cell.children().into_iter().enumerate().rev() {
+                    stack.push((self.nodes[node as usize + q], child));
+                }
+            }
+        }
+        out
+    }
+
+    /// The leaf holding (u, v) (clamped into the patch) and its level.
+    #[inline]
+    pub fn locate(&self, u: f32, v: f32) -> (usize, u32) {
+        let (node, depth) = self.descend(u, v, MAX_DEPTH);
+        ((self.nodes[node] & !LEAF) as usize, depth)
+    }
+
+    /// The node (index into `node_means`) holding (u, v), no deeper than `max_depth`, and its
+    /// level.
+    #[inline]
+    fn descend(&self, u: f32, v: f32, max_depth: u32) -> (usize, u32) {
+        let root = |x: f32, n: u32| {
+            let f = (x * n as f32).clamp(0.0, n as f32);
+            let c = (f as u32).min(n - 1);
+            (c, (f - c as f32).clamp(0.0, 1.0))
+        };
+        let ((cx, mut fu), (cy, mut fv)) = (root(u, self.w), root(v, self.h));
+        let mut slot = (cy * self.w + cx) as usize;
+        let mut depth = 0;
+        while self.nodes[slot] & LEAF == 0 && depth < max_depth {
+            fu *= 2.0;
+            fv *= 2.0;
+            let (bx, by) = ((fu >= 1.0) as u32, (fv >= 1.0) as u32);
+            fu -= bx as f32;
+            fv -= by as f32;
+            slot = (self.nodes[slot] + bx + 2 * by) as usize;
+            depth += 1;
+        }
+        (slot, depth)
+    }
+
+    /// Per node, the area-weighted mean of a per-leaf `field` over the leaves below it.
+    pub fn node_means(&self, field: &[Vec3A], areas: &[f32]) -> Vec<Vec3A> {
+        let mut sums = vec![(Vec3A::ZERO, 0f32); self.nodes.len()];
+        // children sit after their parent: a backward sweep sees them first
+        for slot in (0..self.nodes.len()).rev() {
+            let n = self.nodes[slot];
+            sums[slot] = if n & LEAF != 0 {
+                let leaf = (n & !LEAF) as usize;
+                (field[leaf] * areas[leaf], areas[leaf])
+            } else {
+                (0..4).fold((Vec3A::ZERO, 0.0), |(e, a), q| {
+                    let (ce, ca) = sums[n as usize + q];
+                    (e + ce, a + ca)
+                })
+            };
+        }
+        sums.into_iter()
+            .map(|(e, a)| if a > 0.0 { e / a } else { Vec3A::ZERO })
+            .collect()
+    }
+
+    /// Value at (u, v) of a field given per node (`node_means`): bilinear between the centres
+    /// of a virtual grid at the level of the leaf holding (u, v), each centre reading the node
+    /// under it at that level (clamped at the patch edges): in a balanced tree a neighbour is
+    /// at most one level finer (read as its parent's mean) or coarser. Where the tree is
+    /// uniform this is the fixed grid's filter.
+    #[inline]
+    pub fn filtered(&self, nodes: &[Vec3A], u: f32, v: f32) -> Vec3A {
+        self.filtered_at(nodes, u, v, self.descend(u, v, MAX_DEPTH).1)
+    }
+
+    /// `filtered` on the virtual grid of level `depth`.
+    fn filtered_at(&self, nodes: &[Vec3A], u: f32, v: f32, depth: u32) -> Vec3A {
+        let (nw, nh) = (self.w << depth, self.h << depth);
+        let fx = (u * nw as f32 - 0.5).clamp(0.0, (nw - 1) as f32);
+        let fy = (v * nh as f32 - 0.5).clamp(0.0, (nh - 1) as f32);
+        let (x0, y0) = (fx as u32, fy as u32);
+        let (x1, y1) = ((x0 + 1).min(nw - 1), (y0 + 1).min(nh - 1));
+        let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
+        let at = |x: u32, y: u32| {
+            let (u, v) = ((x as f32 + 0.5) / nw as f32, (y as f32 + 0.5) / nh as f32);
+            nodes[self.descend(u, v, depth).0]
+        };
+        let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;
+        let bottom = at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx;
+        top * (1.0 - ty) + bottom * ty
+    }
+
+    /// The split bits in preorder (root by root, row-major), as hexadecimal.
+    pub fn to_hex(&self) -> String {
+        let mut bits = Vec::with_capacity(self.nodes.len());
+        let mut stack: Vec<u32> = (0..self.w * self.h)
+            .rev()
+            .map(|r| self.nodes[r as usize])
+            .collect();
+        while let Some(node) = stack.pop() {
+            bits.push(node & LEAF == 0);
+            if node & LEAF == 0 {
+                for q in (0..4).rev() {
+                    stack.push(self.nodes[(node + q) as usize]);
+                }
+            }
+        }
+        bits.chunks(4)
+            .map(|c| {
+                let nibble = c
+                    .iter()
+                    .enumerate()
+                    .fold(0u32, |a, (i, &b)| a | (b as u32) << i);
+                char::from_digit(nibble, 16).unwrap_or('0')
+            })
+            .collect()
+    }
+
+    /// The tree with `w` x `h` roots whose split bits `to_hex` wrote, or why it is not one.
+    pub fn from_hex(w: u32, h: u32, hex: &str) -> Result<Quadtree, String> {
+        if w == 0 || h == 0 || (w as u64 * h as u64) > (1 << 24) {
+            return Err(format!("quadtree of {w}x{h} roots"));
+        }
+        let digits: Vec<u32> = hex
+            .chars()
+            .map(|c| c.to_digit(16).ok_or("quadtree bits: not hexadecimal"))
+            .collect::<Result<_, _>>()?;
+        let limit = digits.len() * 4;
+        let mut next = 0usize;
+        let mut overrun = false;
+        let tree = Quadtree::from_splits(w, h, |cell| {
+            if next >= limit {
+                overrun = true;
+                return false;
+            }
+            let bit = digits[next / 4] >> (next % 4) & 1 == 1;
+            next += 1;
+            overrun |= bit && cell.depth >= MAX_DEPTH;
+            bit
+        });
+        if overrun || next.div_ceil(4) != digits.len() || tree.leaves >= LEAF {
+            return Err(format!(
+                "quadtree bits: {} hex digits do not describe a tree of {w}x{h} roots",
+                digits.len()
+            ));
+        }
+        Ok(tree)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Quadtree {
+        // split root 1, and its child (1, 0) at level 1... its (3, 1) child at level 2
+        Quadtree::from_splits(2, 1, |c| {
+            matches!((c.depth, c.x, c.y), (0, 1, 0) | (1, 3, 0) | (2, 7, 1))
+        })
+    }
+
+    #[test]
+    fn leaves_cover_the_square_once_and_locate_finds_them() {
+        let t = sample();
+        assert_eq!(t.leaves(), 1 + 3 + 3 + 4);
+        let cells = t.leaf_cells();
+        let area: f64 = cells
+            .iter()
+            .map(|c| {
+                let r = c.rect(t.w, t.h);
+                (r[2] - r[0]) * (r[3] - r[1])
+            })
+            .sum();
+        assert!((area - 1.0).abs() < 1e-12, "{area}");
+        for (i, c) in cells.iter().enumerate() {
+            let r = c.rect(t.w, t.h);
+            let (u, v) = (0.5 * (r[0] + r[2]) as f32, 0.5 * (r[1] + r[3]) as f32);
+            assert_eq!(t.locate(u, v), (i, c.depth), "leaf {i} {c:?}");
+        }
+    }
+
+    #[test]
+    fn hex_round_trips_and_refuses_garbage() {
+        let t = sample();
+        let hex = t.to_hex();
+        assert_eq!(Quadtree::from_hex(2, 1, &hex).unwrap(), t);
+        assert!(Quadtree::from_hex(2, 1, "zz").is_err());
+        assert!(Quadtree::from_hex(2, 1, "").is_err());
+        assert!(Quadtree::from_hex(2, 1, &format!("{hex}0")).is_err());
+        assert!(Quadtree::from_hex(2, 1, "ffff").is_err());
+    }
+
+    #[test]
+    fn the_filter_of_a_uniform_tree_is_bilinear() {
+        let t = Quadtree::from_splits(1, 1, |c| c.depth < 2);
+        let cells = t.leaf_cells();
+        // a field linear in u: the filter reproduces it between the centres
+        let field: Vec<Vec3A> = cells
+            .iter()
+            .map(|c| Vec3A::splat((c.x as f32 + 0.5) / 4.0))
+            .collect();
+        let nodes = t.node_means(&field, &[1.0 / 16.0; 16]);
+        for u in [0.2f32, 0.4, 0.55, 0.8] {
+            let e = t.filtered(&nodes, u, 0.3).x;
+            assert!((e - u).abs() < 1e-5, "{u}: {e}");
+        }
+        // one level up, the filter reads the means of 2 x 2 leaves: still linear in u
+        for u in [0.3f32, 0.6] {
+            let e = t.filtered_at(&nodes, u, 0.3, 1).x;
+            assert!((e - u).abs() < 1e-5, "{u}: {e}");
+        }
+        // the root's mean is the mean of the field
+        assert!((nodes[0].x - 0.5).abs() < 1e-6);
+    }
+}

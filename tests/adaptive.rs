@@ -1,0 +1,268 @@
+//! Adaptive lightmaps: flux is never lost to refinement, smooth light stays coarse, sharp
+//! edges are refined, the memory budget holds, and the leaves' irradiance is unbiased.
+
+mod common;
+
+use arvo::light_pass::{self, LightPassOptions};
+use arvo::lightmap::adaptive::{self, Adaptive};
+use arvo::lightmap::quadtree::Quadtree;
+use arvo::lightmap::{Layout, Lightmap};
+use arvo::scene::Scene;
+use common::scene;
+
+/// A 2 x 2 m floor quad (u along +x from x = -1, v along -z from z = 1) under a point light
+/// 2 m up, with `middle` (shape TOML) between them.
+fn floor_scene(texel: f32, middle: &str, light_y: f32) -> String {
+    format!(
+        r#"
+[lightmap]
+texel_size = {texel}
+[camera]
+position = [0.0, 1.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+[materials.floor]
+type = "diffuse"
+albedo = [0.5, 0.5, 0.5]
+[materials.air_glass]
+type = "dielectric"
+ior = 1.0
+[materials.mirror]
+type = "mirror"
+reflectance = [0.8, 0.8, 0.8]
+[[shapes]]
+type = "quad"
+material = "floor"
+origin = [-1.0, 0.0, 1.0]
+edge_u = [2.0, 0.0, 0.0]
+edge_v = [0.0, 0.0, -2.0]
+{middle}
+[[lights]]
+type = "point"
+position = [0.0, {light_y}, 0.0]
+intensity = [3.0, 3.0, 3.0]
+"#
+    )
+}
+
+/// An index-1.0 ball: the light passes through unchanged (smooth irradiance I h / r^3).
+const BALL: &str = r#"
+[[shapes]]
+type = "sphere"
+material = "air_glass"
+center = [0.0, 1.0, 0.0]
+radius = 0.5
+"#;
+
+/// The light pass with texels `a` (None: fixed): the layout its lightmap is on, the
+/// lightmap and the ledger.
+fn shoot(
+    s: &mut Scene,
+    photons: u64,
+    seed: u64,
+    a: Option<Adaptive>,
+) -> (Layout, Lightmap, light_pass::Ledger) {
+    s.light.adaptive = a;
+    let opts = LightPassOptions {
+        photons,
+        seed,
+        shard: (0, 1),
+    };
+    let (layout, lm, ledger) = light_pass::run_scene(s, &opts, &|| {}).unwrap();
+    (layout.unwrap_or_else(|| s.layout.clone()), lm, ledger)
+}
+
+fn default_adaptive() -> Adaptive {
+    Adaptive::from_mb(64.0, 1.0)
+}
+
+/// Mean of `f` over the rectangle (16 x 16 midpoint rule).
+fn rect_mean(r: [f64; 4], f: impl Fn(f64, f64) -> f64) -> f64 {
+    let k = 16;
+    let mut sum = 0.0;
+    for i in 0..k {
+        for j in 0..k {
+            let u = r[0] + (r[2] - r[0]) * (i as f64 + 0.5) / k as f64;
+            let v = r[1] + (r[3] - r[1]) * (j as f64 + 0.5) / k as f64;
+            sum += f(u, v);
+        }
+    }
+    sum / (k * k) as f64
+}
+
+/// A 0.46 m square mirror 1 m below the light, which is 1 m below the floor quad: the light
+/// it reflects up is a 1.38 m square with sharp edges on the floor's back (off the dyadic
+/// cell boundaries).
+const MIRROR: &str = r#"
+[[shapes]]
+type = "quad"
+material = "mirror"
+origin = [-0.23, -2.0, 0.23]
+edge_u = [0.46, 0.0, 0.0]
+edge_v = [0.0, 0.0, -0.46]
+"#;
+
+/// The tree of the patch that holds the most flux, with the patch's first texel.
+fn lit_tree<'a>(layout: &'a Layout, lm: &Lightmap) -> (&'a Quadtree, usize) {
+    let flux = |p: &arvo::lightmap::Patch| -> u64 {
+        lm.quanta[p.first..p.first + p.texels()]
+            .iter()
+            .map(|q| q[0])
+            .sum()
+    };
+    let p = layout.patches.iter().max_by_key(|p| flux(p)).unwrap();
+    (p.tree.as_ref().expect("the lit patch is adaptive"), p.first)
+}
+
+#[test]
+fn refinement_never_loses_flux() {
+    for (middle, y) in [(BALL, 2.0), (MIRROR, -1.0)] {
+        let mut s = scene(&floor_scene(0.02, middle, y));
+        let (_, fixed, fixed_ledger) = shoot(&mut s, 300_000, 7, None);
+        let (layout, adapted, ledger) = shoot(&mut s, 300_000, 7, Some(default_adaptive()));
+        assert!(
+            layout.texels() != s.layout.texels(),
+            "the layout was refined"
+        );
+        // the same photons, landing in other texels: every quantum is still there
+        let total = |lm: &Lightmap| -> [u128; 3] {
+            std::array::from_fn(|c| lm.quanta.iter().map(|q| q[c] as u128).sum())
+        };
+        assert_eq!(total(&fixed), total(&adapted));
+        assert!(total(&fixed)[0] > 0);
+        assert_eq!(fixed_ledger, ledger);
+        assert_eq!(fixed.photons, adapted.photons);
+        let count = |lm: &Lightmap| lm.counts.iter().map(|&c| c as u64).sum::<u64>();
+        assert_eq!(count(&fixed), count(&adapted));
+    }
+}
+
+#[test]
+fn smooth_light_through_an_index_one_ball_stays_coarse_and_unbiased() {
+    let mut s = scene(&floor_scene(0.02, BALL, 2.0));
+    let (layout, lm, _) = shoot(&mut s, 1 << 21, 3, Some(default_adaptive()));
+    let tree = layout.patches[0]
+        .tree
+        .as_ref()
+        .expect("the floor is adaptive");
+    let fixed_area = s.layout.areas[0] as f64;
+    let e = lm.irradiance(&layout.areas);
+    let want = |u: f64, v: f64| {
+        let (x, z) = (-1.0 + 2.0 * u, 1.0 - 2.0 * v);
+        3.0 * 2.0 / (x * x + z * z + 4.0).powf(1.5)
+    };
+    // the photons' cone toward the ball lights a disc of radius 2 tan 30 degrees; its sharp
+    // rim is refined to few photons a leaf, so the z-scores are taken inside 0.9 of it
+    let r_max = 2.0 * 30f64.to_radians().tan() * 0.9;
+    let radius = |r: [f64; 4]| {
+        [(r[0], r[1]), (r[2], r[1]), (r[0], r[3]), (r[2], r[3])]
+            .iter()
+            .map(|&(u, v)| (-1.0 + 2.0 * u).hypot(1.0 - 2.0 * v))
+            .fold(0.0, f64::max)
+    };
+    let (mut n, mut z2, mut area) = (0, 0.0, 0.0);
+    let first = layout.patches[0].first;
+    for (i, c) in tree.leaf_cells().iter().enumerate() {
+        let r = c.rect(tree.w, tree.h);
+        if radius(r) >= r_max {
+            continue;
+        }
+        // every lit leaf's irradiance within 5 sigma of the analytic mean over it
+        let t = first + i;
+        let expected = rect_mean(r, want);
+        let sigma = expected / (lm.counts[t] as f64).sqrt();
+        let z = (e[t].x as f64 - expected) / sigma;
+        assert!(
+            z.abs() < 5.0,
+            "leaf {c:?}: E = {} vs {expected} ({z:.1} sigma)",
+            e[t].x
+        );
+        z2 += z * z;
+        n += 1;
+        area += layout.areas[t] as f64;
+    }
+    assert!(n >= 8, "only {n} leaves inside the lit disc");
+    let chi = z2 / n as f64;
+    assert!(
+        (0.5..1.6).contains(&chi),
+        "mean squared z-score {chi} over {n} leaves"
+    );
+    // smooth light: the disc's leaves are far coarser than the fixed texels
+    let mean = area / n as f64;
+    assert!(
+        mean > 3.0 * fixed_area,
+        "mean leaf inside the disc {mean:.3e} m^2, fixed texel {fixed_area:.3e} m^2 ({n} leaves)"
+    );
+}
+
+#[test]
+fn a_sharp_caustic_edge_is_refined_and_the_flat_inside_is_not() {
+    let mut s = scene(&floor_scene(0.05, MIRROR, -1.0));
+    let (layout, lm, _) = shoot(&mut s, 1 << 22, 4, Some(default_adaptive()));
+    let (tree, _) = lit_tree(&layout, &lm);
+    let fixed_side = 0.05;
+    // the lit square is |x|, |z| < 0.69 (mirror edge 0.23 m at 1 m from the image light,
+    // receiver at 3 m); leaves that straddle its edge against those well inside it
+    let (mut edge, mut inside) = (Vec::new(), Vec::new());
+    for c in tree.leaf_cells() {
+        let r = c.rect(tree.w, tree.h);
+        let (x0, x1) = (-1.0 + 2.0 * r[0], -1.0 + 2.0 * r[2]);
+        let (z0, z1) = (1.0 - 2.0 * r[3], 1.0 - 2.0 * r[1]);
+        let side = x1 - x0;
+        let lit = |x: f64, z: f64| x.abs() < 0.69 && z.abs() < 0.69;
+        let corners = [lit(x0, z0), lit(x1, z0), lit(x0, z1), lit(x1, z1)];
+        if corners.iter().any(|&l| l) && !corners.iter().all(|&l| l) {
+            edge.push(side);
+        } else if x0.abs().max(x1.abs()).max(z0.abs()).max(z1.abs()) < 0.5 {
+            inside.push(side);
+        }
+    }
+    let fine = edge.iter().filter(|&&s| s <= fixed_side / 2.0).count();
+    assert!(
+        fine * 10 >= edge.len() * 9,
+        "of {} leaves that straddle the edge only {fine} are under half a fixed texel ({fixed_side} m)",
+        edge.len()
+    );
+    let mean_inside = inside.iter().sum::<f64>() / inside.len() as f64;
+    assert!(
+        mean_inside > fixed_side,
+        "leaves inside the square average {mean_inside} m ({} leaves)",
+        inside.len()
+    );
+}
+
+#[test]
+fn the_memory_budget_is_respected() {
+    let mut s = scene(&floor_scene(0.02, MIRROR, -1.0));
+    let (free, _, _) = shoot(&mut s, 1 << 20, 5, Some(default_adaptive()));
+    let unbounded = adaptive::bytes(&free);
+    for budget in [unbounded / 2, unbounded / 8] {
+        let a = Adaptive {
+            budget_bytes: budget,
+            noise_target: 1.0,
+        };
+        let (layout, lm, _) = shoot(&mut s, 1 << 20, 5, Some(a));
+        let used = adaptive::bytes(&layout);
+        assert!(
+            used <= budget,
+            "{used} bytes used of a {budget}-byte budget"
+        );
+        assert!(
+            used > budget / 2,
+            "{used} bytes of {budget}: the budget should be spent"
+        );
+        assert_eq!(lm.quanta.len(), layout.texels());
+    }
+    // a budget below the root cells is refused, with the sizes
+    s.light.adaptive = Some(Adaptive {
+        budget_bytes: 64,
+        noise_target: 1.0,
+    });
+    let opts = LightPassOptions {
+        photons: 1000,
+        seed: 1,
+        shard: (0, 1),
+    };
+    let err = light_pass::run_scene(&s, &opts, &|| {}).unwrap_err();
+    assert!(err.contains("below the"), "{err}");
+}
