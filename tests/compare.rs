@@ -154,17 +154,27 @@ fn sweep_writes_csv_json_and_charts() {
     );
     assert_eq!(
         methods.iter().filter(|m| m.starts_with("two-pass")).count(),
-        3,
-        "three lightmap resolutions: {methods:?}"
+        4,
+        "three fixed lightmap resolutions and the adaptive one: {methods:?}"
     );
+    assert!(methods.contains("two-pass (adaptive)"));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
-    assert!(json["runs"].as_array().unwrap().len() >= 6);
+    assert!(json["runs"].as_array().unwrap().len() >= 7);
+    // adaptive against the best fixed resolution at its photon counts
+    let rows = json["adaptive_vs_fixed"].as_array().unwrap();
+    assert!(!rows.is_empty());
+    for r in rows {
+        let ratio = r["adaptive_bytes"].as_f64().unwrap() / r["fixed_bytes"].as_f64().unwrap();
+        assert!((r["memory_ratio"].as_f64().unwrap() - ratio).abs() < 1e-9);
+    }
     for f in [
         "chart.svg",
         "chart.png",
         "chart_caustic.svg",
         "chart_caustic.png",
+        "chart_photons.svg",
+        "chart_memory.png",
     ] {
         assert!(out.join(f).metadata().unwrap().len() > 1000, "{f}");
     }
