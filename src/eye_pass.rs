@@ -33,7 +33,6 @@ pub fn render_on(
         scene,
         layout,
         lightmap,
-        nodes: lightmap.map(|e| layout.node_means(e)).unwrap_or_default(),
     };
     crate::tiles::render(
         scene.settings.width,
@@ -48,8 +47,6 @@ struct EyePass<'a> {
     scene: &'a Scene,
     layout: &'a Layout,
     lightmap: Option<&'a [Vec3A]>,
-    /// `Layout::node_means` of the lightmap.
-    nodes: Vec<Vec<Vec3A>>,
 }
 
 impl EyePass<'_> {
@@ -162,7 +159,7 @@ impl EyePass<'_> {
         };
         let layout = self.layout;
         match layout.coords(self.scene.accel.shape(sh), &sh.info, sh.local_p, front) {
-            Some((patch, u, v)) => layout.filtered(e, &self.nodes, patch, sh.info.local, u, v),
+            Some((patch, u, v)) => layout.filtered(e, patch, sh.info.local, u, v),
             None => Vec3A::ZERO,
         }
     }

@@ -268,8 +268,9 @@ impl Refiner<'_> {
     }
 
     /// The cells to split, parents first, so that splitting `cell` keeps the tree balanced:
-    /// no leaf beside (or diagonal to) another more than one level deeper, so the filter
-    /// (`Quadtree::filtered`) never reads across a jump of more than one level.
+    /// no leaf beside (or diagonal to) another more than one level deeper, so texels grade
+    /// from a sharp feature to the coarse surroundings and the filter (`Quadtree::filtered`,
+    /// which interpolates within a level) keeps working next to it.
     fn balanced_closure(&self, patch: usize, cell: Cell, out: &mut Vec<Cell>) {
         if self.splits[patch].contains(&cell) || out.contains(&cell) {
             return;

@@ -458,38 +458,14 @@ impl Layout {
             }
     }
 
-    /// Per-node means of a per-texel field for every adaptive patch (empty for the others),
-    /// for `filtered`.
-    pub fn node_means(&self, field: &[Vec3A]) -> Vec<Vec<Vec3A>> {
-        self.patches
-            .iter()
-            .map(|p| match &p.tree {
-                Some(t) => {
-                    let range = p.first..p.first + t.leaves();
-                    t.node_means(&field[range.clone()], &self.areas[range])
-                }
-                None => Vec::new(),
-            })
-            .collect()
-    }
-
     /// Value of a per-texel field at (u, v) of `patch`: bilinear between texel centres on grids
     /// and cube faces (clamped at the patch edges), the texel's own value on mesh triangles.
-    /// Adaptive texels read `nodes` (`node_means` of the field) at the level of the leaf
-    /// under (u, v) (`Quadtree::filtered`).
+    /// Adaptive texels interpolate within a level only (`Quadtree::filtered`).
     #[inline]
-    pub fn filtered(
-        &self,
-        field: &[Vec3A],
-        nodes: &[Vec<Vec3A>],
-        patch: usize,
-        local: u32,
-        u: f32,
-        v: f32,
-    ) -> Vec3A {
+    pub fn filtered(&self, field: &[Vec3A], patch: usize, local: u32, u: f32, v: f32) -> Vec3A {
         let p = &self.patches[patch];
         if let Some(t) = &p.tree {
-            return t.filtered(&nodes[patch], u, v);
+            return t.filtered(&field[p.first..p.first + t.leaves()], u, v);
         }
         let (w, h) = match p.mapping {
             Mapping::Grid { w, h } => (w, h),

@@ -147,14 +147,13 @@ impl Quadtree {
     /// The leaf holding (u, v) (clamped into the patch) and its level.
     #[inline]
     pub fn locate(&self, u: f32, v: f32) -> (usize, u32) {
-        let (node, depth) = self.descend(u, v, MAX_DEPTH);
+        let (node, depth) = self.descend(u, v);
         ((self.nodes[node] & !LEAF) as usize, depth)
     }
 
-    /// The node (index into `node_means`) holding (u, v), no deeper than `max_depth`, and its
-    /// level.
+    /// The node holding (u, v) and its level.
     #[inline]
-    fn descend(&self, u: f32, v: f32, max_depth: u32) -> (usize, u32) {
+    fn descend(&self, u: f32, v: f32) -> (usize, u32) {
         let root = |x: f32, n: u32| {
             let f = (x * n as f32).clamp(0.0, n as f32);
             let c = (f as u32).min(n - 1);
@@ -163,7 +162,7 @@ impl Quadtree {
         let ((cx, mut fu), (cy, mut fv)) = (root(u, self.w), root(v, self.h));
         let mut slot = (cy * self.w + cx) as usize;
         let mut depth = 0;
-        while self.nodes[slot] & LEAF == 0 && depth < max_depth {
+        while self.nodes[slot] & LEAF == 0 {
             fu *= 2.0;
             fv *= 2.0;
             let (bx, by) = ((fu >= 1.0) as u32, (fv >= 1.0) as u32);
@@ -175,39 +174,16 @@ impl Quadtree {
         (slot, depth)
     }
 
-    /// Per node, the area-weighted mean of a per-leaf `field` over the leaves below it.
-    pub fn node_means(&self, field: &[Vec3A], areas: &[f32]) -> Vec<Vec3A> {
-        let mut sums = vec![(Vec3A::ZERO, 0f32); self.nodes.len()];
-        // children sit after their parent: a backward sweep sees them first
-        for slot in (0..self.nodes.len()).rev() {
-            let n = self.nodes[slot];
-            sums[slot] = if n & LEAF != 0 {
-                let leaf = (n & !LEAF) as usize;
-                (field[leaf] * areas[leaf], areas[leaf])
-            } else {
-                (0..4).fold((Vec3A::ZERO, 0.0), |(e, a), q| {
-                    let (ce, ca) = sums[n as usize + q];
-                    (e + ce, a + ca)
-                })
-            };
-        }
-        sums.into_iter()
-            .map(|(e, a)| if a > 0.0 { e / a } else { Vec3A::ZERO })
-            .collect()
-    }
-
-    /// Value at (u, v) of a field given per node (`node_means`): bilinear between the centres
-    /// of a virtual grid at the level of the leaf holding (u, v), each centre reading the node
-    /// under it at that level (clamped at the patch edges): in a balanced tree a neighbour is
-    /// at most one level finer (read as its parent's mean) or coarser. Where the tree is
-    /// uniform this is the fixed grid's filter.
+    /// Value of a per-leaf `field` at (u, v): bilinear between the centres of a virtual grid
+    /// at the level of the leaf holding (u, v), each centre reading the leaf under it if that
+    /// leaf is of the same level and the own leaf's value if not (clamped at the patch edges).
+    /// So light is interpolated within a level but never carried across a refinement
+    /// boundary, which the refinement put where the light changes. Where the tree is uniform
+    /// this is the fixed grid's filter.
     #[inline]
-    pub fn filtered(&self, nodes: &[Vec3A], u: f32, v: f32) -> Vec3A {
-        self.filtered_at(nodes, u, v, self.descend(u, v, MAX_DEPTH).1)
-    }
-
-    /// `filtered` on the virtual grid of level `depth`.
-    fn filtered_at(&self, nodes: &[Vec3A], u: f32, v: f32, depth: u32) -> Vec3A {
+    pub fn filtered(&self, field: &[Vec3A], u: f32, v: f32) -> Vec3A {
+        let leaf = |slot: usize| field[(self.nodes[slot] & !LEAF) as usize];
+        let (own, depth) = self.descend(u, v);
         let (nw, nh) = (self.w << depth, self.h << depth);
         let fx = (u * nw as f32 - 0.5).clamp(0.0, (nw - 1) as f32);
         let fy = (v * nh as f32 - 0.5).clamp(0.0, (nh - 1) as f32);
@@ -215,8 +191,9 @@ impl Quadtree {
         let (x1, y1) = ((x0 + 1).min(nw - 1), (y0 + 1).min(nh - 1));
         let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
         let at = |x: u32, y: u32| {
-            let (u, v) = ((x as f32 + 0.5) / nw as f32, (y as f32 + 0.5) / nh as f32);
-            nodes[self.descend(u, v, depth).0]
+            let (slot, d) =
+                self.descend((x as f32 + 0.5) / nw as f32, (y as f32 + 0.5) / nh as f32);
+            leaf(if d == depth { slot } else { own })
         };
         let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;
         let bottom = at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx;
@@ -324,7 +301,7 @@ mod tests {
     }
 
     #[test]
-    fn the_filter_of_a_uniform_tree_is_bilinear() {
+    fn the_filter_is_bilinear_within_a_level_and_stops_at_refinement_boundaries() {
         let t = Quadtree::from_splits(1, 1, |c| c.depth < 2);
         let cells = t.leaf_cells();
         // a field linear in u: the filter reproduces it between the centres
@@ -332,17 +309,22 @@ mod tests {
             .iter()
             .map(|c| Vec3A::splat((c.x as f32 + 0.5) / 4.0))
             .collect();
-        let nodes = t.node_means(&field, &[1.0 / 16.0; 16]);
         for u in [0.2f32, 0.4, 0.55, 0.8] {
-            let e = t.filtered(&nodes, u, 0.3).x;
+            let e = t.filtered(&field, u, 0.3).x;
             assert!((e - u).abs() < 1e-5, "{u}: {e}");
         }
-        // one level up, the filter reads the means of 2 x 2 leaves: still linear in u
-        for u in [0.3f32, 0.6] {
-            let e = t.filtered_at(&nodes, u, 0.3, 1).x;
-            assert!((e - u).abs() < 1e-5, "{u}: {e}");
+        // a bright finer cell beside coarse dark leaves: none of its light crosses over
+        let t = Quadtree::from_splits(2, 1, |c| c.depth == 0 && c.x == 1);
+        let cells = t.leaf_cells();
+        let field: Vec<Vec3A> = cells
+            .iter()
+            .map(|c| Vec3A::splat(if c.depth == 1 && c.x == 2 { 100.0 } else { 0.0 }))
+            .collect();
+        for u in [0.1f32, 0.3, 0.49] {
+            assert_eq!(t.filtered(&field, u, 0.3).x, 0.0, "{u}");
         }
-        // the root's mean is the mean of the field
-        assert!((nodes[0].x - 0.5).abs() < 1e-6);
+        // within the finer level it is interpolated
+        let e = t.filtered(&field, 0.74, 0.25).x;
+        assert!(e > 0.0 && e < 100.0, "{e}");
     }
 }
