@@ -85,9 +85,14 @@ struct SweepArgs {
     /// Image width (overrides render.width; alone keeps the aspect ratio).
     #[arg(long)]
     width: Option<u32>,
-    /// Reference image (.exr of the same size); default: light tracing with --reference-photons.
+    /// The truth (.exr of the same size, e.g. a sweep's truth.exr); default: light tracing
+    /// with --reference-photons.
     #[arg(long)]
     reference: Option<PathBuf>,
+    /// The model reference (.exr of the same size, e.g. a sweep's model.exr); default: light
+    /// tracing with --reference-photons from the first diffuse vertex only.
+    #[arg(long)]
+    model_reference: Option<PathBuf>,
     /// Photons of the light-tracing reference (default: 2000 per pixel).
     #[arg(long)]
     reference_photons: Option<u64>,
@@ -760,8 +765,14 @@ fn sweep(args: &SweepArgs) -> Result<()> {
         .as_deref()
         .map(image_io::read_exr)
         .transpose()?;
+    let model_reference = args
+        .model_reference
+        .as_deref()
+        .map(image_io::read_exr)
+        .transpose()?;
     let opts = arvo::sweep::SweepOptions {
         max_seconds: args.max_seconds,
+        model_reference,
         adaptive: Adaptive::from_mb(
             args.adaptive
                 .lightmap_budget
@@ -813,7 +824,7 @@ fn sweep(args: &SweepArgs) -> Result<()> {
             }
         }
         eprintln!(
-            "wrote {}/sweep.csv, sweep.json, chart.svg, chart.png",
+            "wrote {}/sweep.csv, sweep.json, truth.exr, model.exr and charts",
             args.out.display()
         );
     }

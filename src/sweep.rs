@@ -80,6 +80,12 @@ pub struct Sweep {
     pub caustic_time_to_error: Vec<TimeToError>,
     /// Adaptive against the best fixed texels at each photon count.
     pub adaptive_vs_fixed: Vec<AdaptiveVsFixed>,
+    /// The truth it measured against (written as `truth.exr`, for reuse with --reference).
+    #[serde(skip_serializing)]
+    pub truth: Image,
+    /// The model reference (written as `model.exr`, for --model-reference).
+    #[serde(skip_serializing)]
+    pub model: Image,
 }
 
 /// Adaptive lightmaps against the fixed resolution with the least caustic error at one
@@ -111,8 +117,11 @@ pub const ADAPTIVE: &str = "two-pass (adaptive)";
 pub struct SweepOptions {
     /// No ladder goes on once a run would take longer than this (s).
     pub max_seconds: f64,
-    /// A reference image; None: light tracing with `reference_photons`.
+    /// The truth; None: light tracing with `reference_photons`.
     pub reference: Option<Image>,
+    /// The model reference; None: light tracing with `reference_photons`, first diffuse
+    /// vertex only.
+    pub model_reference: Option<Image>,
     /// Photons of the light-tracing reference.
     pub reference_photons: u64,
     /// Refinement of the adaptive curve.
@@ -133,30 +142,34 @@ pub fn run(
     let seed = base.settings.seed;
     let no = &|| {};
     let t = Instant::now();
-    let (truth, how) = match &opts.reference {
-        Some(img) if (img.width, img.height) != (w, h) => {
-            return Err(Error::Input(format!(
-                "reference is {}x{}, the sweep renders {w}x{h}",
-                img.width, img.height
-            )));
-        }
-        Some(img) => (img.clone(), "given".to_string()),
-        None => {
-            log(&format!(
-                "truth: light tracing {} photons",
-                opts.reference_photons
-            ));
-            (
-                light_trace(&base, opts.reference_photons, seed ^ 0x5eed, u32::MAX, no),
-                format!("light tracing, {} photons", opts.reference_photons),
-            )
+    let given = |img: &Option<Image>, what: &str| -> Result<Option<Image>> {
+        match img {
+            Some(i) if (i.width, i.height) != (w, h) => Err(Error::Input(format!(
+                "{what} is {}x{}, the sweep renders {w}x{h}",
+                i.width, i.height
+            ))),
+            i => Ok(i.clone()),
         }
     };
-    log(&format!(
-        "model: light tracing {} photons, first diffuse vertex only",
-        opts.reference_photons
-    ));
-    let model = light_trace(&base, opts.reference_photons, seed ^ 0x5eed, 1, no);
+    let (truth, model) = (
+        given(&opts.reference, "reference")?,
+        given(&opts.model_reference, "model reference")?,
+    );
+    let how = match truth {
+        Some(_) => "given".to_string(),
+        None => format!("light tracing, {} photons", opts.reference_photons),
+    };
+    let truth = truth.unwrap_or_else(|| {
+        log(&format!("truth: light tracing {} photons", opts.reference_photons));
+        light_trace(&base, opts.reference_photons, seed ^ 0x5eed, u32::MAX, no)
+    });
+    let model = model.unwrap_or_else(|| {
+        log(&format!(
+            "model: light tracing {} photons, first diffuse vertex only",
+            opts.reference_photons
+        ));
+        light_trace(&base, opts.reference_photons, seed ^ 0x5eed, 1, no)
+    });
     let reference_seconds = t.elapsed().as_secs_f64();
     let diffuse: Vec<bool> = aov::render(&base)
         .kind
@@ -267,7 +280,7 @@ pub fn run(
         Box::new(|photons| two_pass(&adaptive, ADAPTIVE.into(), photons)),
     )?);
     if opts.two_pass_only {
-        return Ok(finish(w, h, how, reference_seconds, counts, runs));
+        return Ok(finish((w, h), how, reference_seconds, counts, runs, (truth, model)));
     }
     let mut fs = scene_at(None)?;
     runs.extend(ladder(
@@ -316,17 +329,17 @@ pub fn run(
             ))
         }),
     )?);
-    Ok(finish(w, h, how, reference_seconds, counts, runs))
+    Ok(finish((w, h), how, reference_seconds, counts, runs, (truth, model)))
 }
 
 /// The sweep of `runs`, with its times to error and adaptive-against-fixed rows.
 fn finish(
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
     reference: String,
     reference_seconds: f64,
     pixels: (usize, usize),
     runs: Vec<Run>,
+    (truth, model): (Image, Image),
 ) -> Sweep {
     let (target_relmse, time_to_error) = times_to_error(&runs, |r| r.truth.diffuse.relmse);
     let (caustic_target_relmse, caustic_time_to_error) =
@@ -363,6 +376,8 @@ fn finish(
         caustic_target_relmse,
         caustic_time_to_error,
         adaptive_vs_fixed,
+        truth,
+        model,
     }
 }
 
@@ -425,6 +440,8 @@ fn times_to_error(runs: &[Run], err: impl Fn(&Run) -> f64) -> (f64, Vec<TimeToEr
 /// pixels) into `dir`.
 pub fn write(sweep: &Sweep, dir: &Path, title: &str) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    crate::image_io::write(&sweep.truth, &dir.join("truth.exr"), 0.0)?;
+    crate::image_io::write(&sweep.model, &dir.join("model.exr"), 0.0)?;
     let mut csv = String::from("method,budget,unit,seconds,lightmap_bytes");
     for reference in ["truth", "model"] {
         for region in ["diffuse", "caustic"] {
