@@ -160,7 +160,10 @@ pub fn run(
         None => format!("light tracing, {} photons", opts.reference_photons),
     };
     let truth = truth.unwrap_or_else(|| {
-        log(&format!("truth: light tracing {} photons", opts.reference_photons));
+        log(&format!(
+            "truth: light tracing {} photons",
+            opts.reference_photons
+        ));
         light_trace(&base, opts.reference_photons, seed ^ 0x5eed, u32::MAX, no)
     });
     let model = model.unwrap_or_else(|| {
@@ -264,10 +267,22 @@ pub fn run(
             crate::lightmap::adaptive::bytes(layout),
         ))
     };
+    let mut sizes: Vec<f32> = Vec::new();
     for texel in [2.0 * default_texel, default_texel, 0.5 * default_texel] {
         let mut s = scene_at(Some(texel))?;
         s.light.adaptive = None;
-        let name = format!("two-pass (texel {:.2} mm)", texel * 1000.0);
+        // a size the texel budget coarsened to one already swept is not swept twice
+        let size = s.layout.texel_size;
+        if sizes.contains(&size) {
+            log(&format!(
+                "texel {:.2} mm coarsened to {:.2} mm: swept already",
+                texel * 1000.0,
+                size * 1000.0
+            ));
+            continue;
+        }
+        sizes.push(size);
+        let name = format!("two-pass (texel {:.2} mm)", size * 1000.0);
         runs.extend(ladder(
             10_000,
             Box::new(|photons| two_pass(&s, name.clone(), photons)),
@@ -280,7 +295,14 @@ pub fn run(
         Box::new(|photons| two_pass(&adaptive, ADAPTIVE.into(), photons)),
     )?);
     if opts.two_pass_only {
-        return Ok(finish((w, h), how, reference_seconds, counts, runs, (truth, model)));
+        return Ok(finish(
+            (w, h),
+            how,
+            reference_seconds,
+            counts,
+            runs,
+            (truth, model),
+        ));
     }
     let mut fs = scene_at(None)?;
     runs.extend(ladder(
@@ -329,7 +351,14 @@ pub fn run(
             ))
         }),
     )?);
-    Ok(finish((w, h), how, reference_seconds, counts, runs, (truth, model)))
+    Ok(finish(
+        (w, h),
+        how,
+        reference_seconds,
+        counts,
+        runs,
+        (truth, model),
+    ))
 }
 
 /// The sweep of `runs`, with its times to error and adaptive-against-fixed rows.
