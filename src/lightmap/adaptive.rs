@@ -4,14 +4,13 @@
 //!
 //! A split of a cell into four pays when the bias it removes exceeds the noise it adds. With
 //! S_i and Q_i the pilot's flux sums and sums of squared photon flux in the children
-//! (S = sum S_i, Q = sum Q_i) and s = photons / pilot photons, the full run's unsplit estimate
-//! errs on the children by sum (mu_i - mu/4)^2 ~ s^2 (D - 3Q/4), D = sum (S_i - S/4)^2 (the
-//! pilot's D less its expected noise), while splitting adds variance 3/4 s Q (the pilot is
-//! independent of the run's photons). So a cell is
-//! split when D > 3/4 Q (1 + 1/s) plus `SIGNIFICANCE` standard deviations of D under
-//! uniformity (sqrt(6)/4 Q), judged at the children and, for structure finer than them, at
-//! the grandchildren; never below `noise_target` (each child must expect 1/target^2 photons)
-//! nor below `FINER` levels under the fixed texel size.
+//! (S = sum S_i, Q = sum Q_i) and s = photons / pilot photons, the run's unsplit estimate errs
+//! on the children by sum (mu_i - mu/4)^2 ~ s^2 (D - 3Q/4), D = sum (S_i - S/4)^2 (the pilot's
+//! D less its expected noise), while splitting adds variance 3/4 s Q (the pilot is independent
+//! of the run's photons). So a cell is split when D > 3/4 Q (1 + 1/s) plus `SIGNIFICANCE`
+//! standard deviations of D under uniformity (sqrt(6)/4 Q), judged at the children and, for
+//! structure finer than them, at the grandchildren; never below `noise_target` (each child
+//! must expect 1/target^2 photons) nor more than `FINER` levels under the fixed texel size.
 
 use super::Layout;
 use super::inspect::TEXEL_BYTES;
