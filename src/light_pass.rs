@@ -159,10 +159,10 @@ pub fn traced_batches(scene: &Scene, photons: u64, shard: (u64, u64)) -> u64 {
     mine.end - mine.start + pilot
 }
 
-/// Photons of an adaptive run's pilot: an eighth of the run's, but no fewer than the run's
-/// own or 65,536 (a small run's pilot could not see its caustics), and at most 4 Mi.
+/// Photons of an adaptive run's pilot: a quarter of the run's, but no fewer than the run's
+/// own or 65,536 (a small run's pilot could not see its caustics), and at most 16 Mi.
 pub fn pilot_photons(photons: u64) -> u64 {
-    photons.div_ceil(8).max(photons.min(1 << 16)).min(1 << 22)
+    photons.div_ceil(4).max(photons.min(1 << 16)).min(1 << 24)
 }
 
 /// Salt of the pilot's photon streams (independent of the run's).

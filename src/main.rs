@@ -124,9 +124,8 @@ struct Common {
 /// Adaptive lightmap flags (they override `[lightmap]` adaptive, budget_mb, noise_target).
 #[derive(Args)]
 struct AdaptiveArgs {
-    /// Adaptive lightmaps: a pilot batch (the first eighth of the photons) decides a quadtree
-    /// of texels per patch, fine where caustics are sharp, coarse where light is smooth or
-    /// absent.
+    /// Adaptive lightmaps: a pilot (a quarter more photons) decides a quadtree of texels per
+    /// patch, fine where caustics are sharp, coarse where light is smooth or absent.
     #[arg(long)]
     adaptive: bool,
     /// Most megabytes adaptive lightmaps may take (implies --adaptive; default 64).
