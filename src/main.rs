@@ -584,7 +584,11 @@ fn inspect_cmd(args: &InspectArgs) -> Result<()> {
                 "{:>5}  {:<34} {:>11} {:>10} {:>12.4e} {:>12.4e} {:>8} {:>9.1}K",
                 r.patch,
                 r.surface,
-                format!("{}x{}", r.width, r.height),
+                if r.adaptive {
+                    format!("{} adapt.", r.texels)
+                } else {
+                    format!("{}x{}", r.width, r.height)
+                },
                 r.photons,
                 r.flux.iter().sum::<f64>() / 3.0,
                 r.peak_irradiance,

@@ -266,3 +266,28 @@ fn the_memory_budget_is_respected() {
     let err = light_pass::run_scene(&s, &opts, &|| {}).unwrap_err();
     assert!(err.contains("below the"), "{err}");
 }
+
+#[test]
+fn adaptive_lightmaps_do_not_depend_on_the_thread_count() {
+    let mut s = scene(&floor_scene(0.02, MIRROR, -1.0));
+    s.light.adaptive = Some(default_adaptive());
+    let opts = LightPassOptions {
+        photons: 400_000,
+        seed: 11,
+        shard: (0, 1),
+    };
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| light_pass::run_scene(&s, &opts, &|| {}).unwrap())
+    };
+    let ((la, a, _), (lb, b, _)) = (on(1), on(2));
+    let (la, lb) = (la.unwrap(), lb.unwrap());
+    assert_eq!(a, b);
+    assert_eq!(la.areas, lb.areas);
+    for (p, q) in la.patches.iter().zip(&lb.patches) {
+        assert_eq!(p.tree, q.tree);
+    }
+}

@@ -24,6 +24,10 @@ pub struct PatchSummary {
     pub width: usize,
     /// Texel image height.
     pub height: usize,
+    /// Texels it holds (adaptive: its quadtree's leaves, fewer than width x height).
+    pub texels: usize,
+    /// Its texels are adaptive (a quadtree).
+    pub adaptive: bool,
     /// Photons deposited in it.
     pub photons: u64,
     /// Total flux (W per channel).
@@ -64,6 +68,8 @@ pub fn summarize(lightmap: &Lightmap, patches: &[StoredPatch]) -> Vec<PatchSumma
                 mapping: p.meta.mapping.clone(),
                 width: p.meta.width,
                 height: p.meta.height,
+                texels: p.meta.texels(),
+                adaptive: p.meta.tree.is_some(),
                 photons: counts.iter().map(|&c| c as u64).sum(),
                 flux,
                 peak_irradiance: p
@@ -72,7 +78,11 @@ pub fn summarize(lightmap: &Lightmap, patches: &[StoredPatch]) -> Vec<PatchSumma
                     .map(|e| e.max_element())
                     .fold(0.0, f32::max),
                 relative_noise: (wsum > 0.0).then(|| noise / wsum),
-                bytes: p.irradiance.len() * TEXEL_BYTES,
+                bytes: p.irradiance.len() * TEXEL_BYTES
+                    + p.meta
+                        .tree
+                        .as_ref()
+                        .map_or(0, |t| t.nodes() * super::adaptive::NODE_BYTES),
             }
         })
         .collect()
