@@ -116,13 +116,18 @@ pub fn render(scene: &Scene) -> Aov {
 }
 
 /// A mask image: white where `keep` holds.
-fn mask(aov: &Aov, keep: impl Fn(HitKind) -> bool) -> image::GrayImage {
-    image::GrayImage::from_fn(aov.width, aov.height, |x, y| {
-        image::Luma([if keep(aov.kind[(y * aov.width + x) as usize]) {
-            255
-        } else {
-            0
-        }])
+/// Writes `mask` (row-major, `width` wide) as a PNG, white where true (read by `read_mask`).
+pub fn write_mask(mask: &[bool], width: u32, path: &Path) -> Result<()> {
+    let height = (mask.len() as u32).div_ceil(width.max(1));
+    let img = image::GrayImage::from_fn(width, height, |x, y| {
+        image::Luma([if mask[(y * width + x) as usize] { 255 } else { 0 }])
+    });
+    image_io::write_atomically(path, |tmp| {
+        img.save_with_format(tmp, image::ImageFormat::Png)
+            .map_err(|e| Error::Encode {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })
     })
 }
 
@@ -136,15 +141,8 @@ pub fn write(aov: &Aov, dir: &Path) -> Result<()> {
         ("mask_specular.png", HitKind::Specular),
         ("mask_none.png", HitKind::None),
     ] {
-        let path = dir.join(name);
-        let m = mask(aov, |k| k == kind);
-        image_io::write_atomically(&path, |tmp| {
-            m.save_with_format(tmp, image::ImageFormat::Png)
-                .map_err(|e| Error::Encode {
-                    path: path.clone(),
-                    message: e.to_string(),
-                })
-        })?;
+        let m: Vec<bool> = aov.kind.iter().map(|&k| k == kind).collect();
+        write_mask(&m, aov.width, &dir.join(name))?;
     }
     let mut object = Image::new(aov.width, aov.height);
     for (p, &id) in object.pixels.iter_mut().zip(&aov.object) {

@@ -86,6 +86,9 @@ pub struct Sweep {
     /// The model reference (written as `model.exr`, for --model-reference).
     #[serde(skip_serializing)]
     pub model: Image,
+    /// The caustic pixels (written as `mask_caustic.png`, for `arvo diff --mask`).
+    #[serde(skip_serializing)]
+    pub caustic: Vec<bool>,
 }
 
 /// Adaptive lightmaps against the fixed resolution with the least caustic error at one
@@ -301,7 +304,7 @@ pub fn run(
             reference_seconds,
             counts,
             runs,
-            (truth, model),
+            (truth, model, caustic),
         ));
     }
     let mut fs = scene_at(None)?;
@@ -357,7 +360,7 @@ pub fn run(
         reference_seconds,
         counts,
         runs,
-        (truth, model),
+        (truth, model, caustic),
     ))
 }
 
@@ -368,7 +371,7 @@ fn finish(
     reference_seconds: f64,
     pixels: (usize, usize),
     runs: Vec<Run>,
-    (truth, model): (Image, Image),
+    (truth, model, caustic): (Image, Image, Vec<bool>),
 ) -> Sweep {
     let (target_relmse, time_to_error) = times_to_error(&runs, |r| r.truth.diffuse.relmse);
     let (caustic_target_relmse, caustic_time_to_error) =
@@ -407,6 +410,7 @@ fn finish(
         adaptive_vs_fixed,
         truth,
         model,
+        caustic,
     }
 }
 
@@ -471,6 +475,7 @@ pub fn write(sweep: &Sweep, dir: &Path, title: &str) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     crate::image_io::write(&sweep.truth, &dir.join("truth.exr"), 0.0)?;
     crate::image_io::write(&sweep.model, &dir.join("model.exr"), 0.0)?;
+    crate::aov::write_mask(&sweep.caustic, sweep.width, &dir.join("mask_caustic.png"))?;
     let mut csv = String::from("method,budget,unit,seconds,lightmap_bytes");
     for reference in ["truth", "model"] {
         for region in ["diffuse", "caustic"] {
