@@ -120,7 +120,11 @@ pub fn render(scene: &Scene) -> Aov {
 pub fn write_mask(mask: &[bool], width: u32, path: &Path) -> Result<()> {
     let height = (mask.len() as u32).div_ceil(width.max(1));
     let img = image::GrayImage::from_fn(width, height, |x, y| {
-        image::Luma([if mask[(y * width + x) as usize] { 255 } else { 0 }])
+        image::Luma([if mask[(y * width + x) as usize] {
+            255
+        } else {
+            0
+        }])
     });
     image_io::write_atomically(path, |tmp| {
         img.save_with_format(tmp, image::ImageFormat::Png)

@@ -165,8 +165,9 @@ pub fn pilot_photons(photons: u64) -> u64 {
     photons.div_ceil(4).max(photons.min(1 << 16)).min(1 << 24)
 }
 
-/// Salt of the pilot's photon streams (independent of the run's).
-const PILOT_SALT: u64 = 0x7069_6c6f_7400_0000;
+/// Flag of the pilot's photon stream indices: no run's batch index reaches it, so the pilot's
+/// photons are independent of every run's.
+const PILOT_STREAMS: u64 = 1 << 63;
 
 /// The light pass into adaptive texels. A pilot (`pilot_photons` more photons, from streams
 /// of their own, traced by every shard so all shards build the same trees) decides each
@@ -187,28 +188,39 @@ pub fn run_adaptive(
     };
     let pilot = LightPassOptions {
         photons: pilot_photons(opts.photons),
-        seed: opts.seed ^ PILOT_SALT,
-        shard: (0, 1),
+        ..*opts
     };
-    let landed: Vec<Vec<Landing>> = (0..pilot.photons.div_ceil(BATCH))
+    let refinable: Vec<bool> = scene
+        .layout
+        .patches
+        .iter()
+        .map(|p| p.root_grid().is_some())
+        .collect();
+    let landed: Vec<Vec<PilotPoint>> = (0..pilot.photons.div_ceil(BATCH))
         .into_par_iter()
         .map(|b| {
             let mut out = Vec::new();
-            tracer.batch(&pilot, b, &mut Ledger::default(), &mut |l| out.push(l));
+            tracer.batch(
+                &pilot,
+                b,
+                PILOT_STREAMS | b,
+                &mut Ledger::default(),
+                &mut |l| {
+                    if refinable[l.patch] {
+                        out.push(PilotPoint {
+                            patch: l.patch as u32,
+                            u: l.u,
+                            v: l.v,
+                            flux: l.quanta.iter().sum(),
+                        });
+                    }
+                },
+            );
             batch_done();
             out
         })
         .collect();
-    let points: Vec<PilotPoint> = landed
-        .iter()
-        .flatten()
-        .map(|l| PilotPoint {
-            patch: l.patch as u32,
-            u: l.u,
-            v: l.v,
-            flux: l.quanta.iter().sum(),
-        })
-        .collect();
+    let points = landed.concat();
     let scale = opts.photons as f64 / pilot.photons.max(1) as f64;
     let trees = adaptive::trees(&scene.layout, &points, scale, adaptive)?;
     let layout = scene.layout.refine(trees)?;
@@ -580,7 +592,7 @@ impl PhotonTracer<'_> {
             .into_par_iter()
             .map(|b| {
                 let mut ledger = Ledger::default();
-                self.batch(opts, b, &mut ledger, &mut |l| {
+                self.batch(opts, b, b, &mut ledger, &mut |l| {
                     texels.add(self.layout.texel(l.patch, l.local, l.u, l.v), l.quanta)
                 });
                 batch_done();
@@ -590,14 +602,17 @@ impl PhotonTracer<'_> {
     }
 
     /// Traces the photons of batch `b`, handing each landing to `land`.
+    /// Traces the photons of batch `b` of `opts` from random stream `index`, handing each
+    /// landing to `land`.
     fn batch(
         &self,
         opts: &LightPassOptions,
         b: u64,
+        index: u64,
         ledger: &mut Ledger,
         land: &mut dyn FnMut(Landing),
     ) {
-        let mut rng = stream(opts.seed ^ LIGHT_SALT, b);
+        let mut rng = stream(opts.seed ^ LIGHT_SALT, index);
         for _ in b * BATCH..((b + 1) * BATCH).min(opts.photons) {
             self.photon(&mut rng, ledger, land);
         }

@@ -426,18 +426,18 @@ fn stored_lightmap(scene: &mut Scene, path: &Path, force: bool) -> Result<Lightm
             ),
         ));
     }
+    if patches.len() != scene.layout.patches.len() {
+        return Err(Error::input(
+            path,
+            format!(
+                "lightmap has {} patches but this scene has {}: it cannot be used",
+                patches.len(),
+                scene.layout.patches.len()
+            ),
+        ));
+    }
     if patches.iter().any(|p| p.meta.tree.is_some()) {
-        if patches.len() != scene.layout.patches.len() {
-            return Err(Error::input(
-                path,
-                format!(
-                    "lightmap has {} patches but this scene has {}: it cannot be used",
-                    patches.len(),
-                    scene.layout.patches.len()
-                ),
-            ));
-        }
-        let trees = patches.into_iter().map(|p| p.meta.tree).collect();
+        let trees = patches.iter().map(|p| p.meta.tree.clone()).collect();
         scene.layout = scene.layout.refine(trees).map_err(|m| {
             Error::input(
                 path,
@@ -445,13 +445,19 @@ fn stored_lightmap(scene: &mut Scene, path: &Path, force: bool) -> Result<Lightm
             )
         })?;
     }
-    if lm.quanta.len() != scene.layout.texels() {
+    if let Some((i, (p, q))) = patches
+        .iter()
+        .zip(&scene.layout.patches)
+        .enumerate()
+        .find(|(_, (p, q))| p.meta.texels() != q.texels())
+    {
         return Err(Error::input(
             path,
             format!(
-                "lightmap has {} texels but this scene's layout has {}: it cannot be used",
-                lm.quanta.len(),
-                scene.layout.texels()
+                "lightmap patch {i} has {} texels but this scene's {} has {}: it cannot be used",
+                p.meta.texels(),
+                q.surface,
+                q.texels()
             ),
         ));
     }

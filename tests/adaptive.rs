@@ -223,10 +223,12 @@ fn a_sharp_caustic_edge_is_refined_and_the_flat_inside_is_not() {
         "of {} leaves that straddle the edge only {fine} are under half a fixed texel ({fixed_side} m)",
         edge.len()
     );
-    let mean_inside = inside.iter().sum::<f64>() / inside.len() as f64;
+    // the smooth inside (its irradiance falls 10 % towards the edge) stays far coarser
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (mean_inside, mean_edge) = (mean(&inside), mean(&edge));
     assert!(
-        mean_inside > fixed_side,
-        "leaves inside the square average {mean_inside} m ({} leaves)",
+        mean_inside > 4.0 * mean_edge,
+        "leaves inside the square average {mean_inside} m ({} leaves), on the edge {mean_edge} m",
         inside.len()
     );
 }

@@ -186,7 +186,7 @@ pub fn trees(
         let mut needed = Vec::new();
         r.balanced_closure(c.patch, c.cell, &mut needed);
         if used + needed.len() * SPLIT_BYTES > opts.budget_bytes {
-            break;
+            continue; // a split that needs fewer balancing splits may still fit
         }
         used += needed.len() * SPLIT_BYTES;
         for cell in needed {

@@ -4,6 +4,7 @@
 //! sub-triangles. Every surface has a front and a back set of patches (the back after the
 //! front), so light on one side never shows on the other.
 
+use super::adaptive::FINER;
 use super::quadtree::Quadtree;
 use crate::accel::PrimInfo;
 use crate::geometry::{Quad, Shape};
@@ -338,7 +339,10 @@ impl Layout {
             match &tree {
                 None => out.areas.extend_from_slice(fixed),
                 Some(t) => {
-                    if p.tree.is_some() || p.root_grid().map(|g| (g.0, g.1)) != Some((t.w, t.h)) {
+                    let fits = p.root_grid().is_some_and(|(w, h, level)| {
+                        (w, h) == (t.w, t.h) && t.depth() <= level + FINER
+                    });
+                    if p.tree.is_some() || !fits {
                         return Err(format!(
                             "{}: no adaptive texels of {}x{} roots fit its {}",
                             p.surface,

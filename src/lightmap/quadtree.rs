@@ -226,37 +226,54 @@ impl Quadtree {
             .collect()
     }
 
-    /// The tree with `w` x `h` roots whose split bits `to_hex` wrote, or why it is not one.
-    pub fn from_hex(w: u32, h: u32, hex: &str) -> Result<Quadtree, String> {
-        if w == 0 || h == 0 || (w as u64 * h as u64) > (1 << 24) {
-            return Err(format!("quadtree of {w}x{h} roots"));
+    /// The tree with `w` x `h` roots (at most `MAX_ROOTS` a side) whose split bits `to_hex`
+    /// wrote, with at most `max_leaves` leaves, or why it is not one. Stops as soon as the
+    /// bits run out or the tree outgrows `max_leaves`, so a hostile string costs no more
+    /// than the tree it claims.
+    pub fn from_hex(w: u32, h: u32, hex: &str, max_leaves: usize) -> Result<Quadtree, String> {
+        if !(1..=MAX_ROOTS).contains(&w) || !(1..=MAX_ROOTS).contains(&h) {
+            return Err(format!(
+                "quadtree of {w}x{h} roots (expected 1 to {MAX_ROOTS} a side)"
+            ));
+        }
+        let bad = || {
+            format!(
+                "quadtree bits: {} hex digits do not describe a tree of {w}x{h} roots with at most {max_leaves} leaves",
+                hex.len()
+            )
+        };
+        if hex.len() * 4 < (w * h) as usize || (w * h) as usize > max_leaves {
+            return Err(bad());
         }
         let digits: Vec<u32> = hex
             .chars()
             .map(|c| c.to_digit(16).ok_or("quadtree bits: not hexadecimal"))
             .collect::<Result<_, _>>()?;
         let limit = digits.len() * 4;
-        let mut next = 0usize;
+        let (mut next, mut leaves) = (0usize, (w * h) as usize);
         let mut overrun = false;
         let tree = Quadtree::from_splits(w, h, |cell| {
-            if next >= limit {
+            if overrun || next >= limit {
                 overrun = true;
                 return false;
             }
             let bit = digits[next / 4] >> (next % 4) & 1 == 1;
             next += 1;
-            overrun |= bit && cell.depth >= MAX_DEPTH;
-            bit
+            if bit {
+                leaves += 3;
+                overrun |= cell.depth >= MAX_DEPTH || leaves > max_leaves;
+            }
+            bit && !overrun
         });
-        if overrun || next.div_ceil(4) != digits.len() || tree.leaves >= LEAF {
-            return Err(format!(
-                "quadtree bits: {} hex digits do not describe a tree of {w}x{h} roots",
-                digits.len()
-            ));
+        if overrun || next.div_ceil(4) != digits.len() {
+            return Err(bad());
         }
         Ok(tree)
     }
 }
+
+/// Most root cells along a side of a tree (a fixed grid's largest side).
+pub const MAX_ROOTS: u32 = super::layout::MAX_GRID_SIDE;
 
 #[cfg(test)]
 mod tests {
@@ -293,11 +310,18 @@ mod tests {
     fn hex_round_trips_and_refuses_garbage() {
         let t = sample();
         let hex = t.to_hex();
-        assert_eq!(Quadtree::from_hex(2, 1, &hex).unwrap(), t);
-        assert!(Quadtree::from_hex(2, 1, "zz").is_err());
-        assert!(Quadtree::from_hex(2, 1, "").is_err());
-        assert!(Quadtree::from_hex(2, 1, &format!("{hex}0")).is_err());
-        assert!(Quadtree::from_hex(2, 1, "ffff").is_err());
+        assert_eq!(Quadtree::from_hex(2, 1, &hex, 11).unwrap(), t);
+        assert!(
+            Quadtree::from_hex(2, 1, &hex, 10).is_err(),
+            "more leaves than allowed"
+        );
+        assert!(Quadtree::from_hex(2, 1, "zz", 100).is_err());
+        assert!(Quadtree::from_hex(2, 1, "", 100).is_err());
+        assert!(Quadtree::from_hex(2, 1, &format!("{hex}0"), 100).is_err());
+        assert!(Quadtree::from_hex(2, 1, "ffff", 100).is_err());
+        assert!(Quadtree::from_hex(1 << 24, 1, "0", 100).is_err());
+        // all ones: the tree would grow without end; it stops at the leaf limit
+        assert!(Quadtree::from_hex(1, 1, &"f".repeat(100_000), 1000).is_err());
     }
 
     #[test]

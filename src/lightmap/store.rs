@@ -268,8 +268,8 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
                     .split_once('x')
                     .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
                     .ok_or_else(|| bad(format!("layer {i}: tree_roots {roots:?} is not WxH")))?;
-                let t =
-                    Quadtree::from_hex(w, h, &bits).map_err(|m| bad(format!("layer {i}: {m}")))?;
+                let t = Quadtree::from_hex(w, h, &bits, layer.size.area())
+                    .map_err(|m| bad(format!("layer {i}: {m}")))?;
                 let (pw, ph) = super::padded_size(t.leaves());
                 if (pw as usize, ph as usize) != (layer.size.width(), layer.size.height()) {
                     return Err(bad(format!(
