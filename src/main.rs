@@ -14,6 +14,15 @@ use std::time::Instant;
 /// arvo: a two-pass (backwards raytracing) renderer for caustic-heavy scenes. The light pass
 /// shoots photons from the lights through glass and mirrors into per-patch lightmaps on diffuse
 /// surfaces; the eye pass (Whitted raytracing) reads them, so caustics show.
+/// `println!` that carries on when stdout is closed (`arvo inspect LM.exr | head`) instead of
+/// panicking: what cannot be printed is dropped, the rest of the command still runs.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 #[derive(Parser)]
 #[command(version, about, long_about = None)]
 struct Cli {
@@ -565,12 +574,12 @@ fn inspect_cmd(args: &InspectArgs) -> Result<()> {
             "texel_size": header.texel_size,
             "patches": rows,
         });
-        println!(
+        say!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(|e| Error::Input(e.to_string()))?
         );
     } else {
-        println!(
+        say!(
             "{}: scene {:016x}, {} photons, texel size {} m, arvo {}",
             args.lightmap.display(),
             lm.scene_hash,
@@ -578,15 +587,22 @@ fn inspect_cmd(args: &InspectArgs) -> Result<()> {
             header.texel_size,
             header.version
         );
-        println!(
+        say!(
             "{:>5}  {:<34} {:>11} {:>10} {:>12} {:>12} {:>8} {:>10}",
-            "patch", "surface", "texels", "photons", "flux W", "peak W/m2", "noise", "memory"
+            "patch",
+            "surface",
+            "texels",
+            "photons",
+            "flux W",
+            "peak W/m2",
+            "noise",
+            "memory"
         );
         for r in &rows {
             let noise = r
                 .relative_noise
                 .map_or("-".into(), |n| format!("{:.1}%", 100.0 * n));
-            println!(
+            say!(
                 "{:>5}  {:<34} {:>11} {:>10} {:>12.4e} {:>12.4e} {:>8} {:>9.1}K",
                 r.patch,
                 r.surface,
@@ -606,7 +622,7 @@ fn inspect_cmd(args: &InspectArgs) -> Result<()> {
     if let Some(dir) = &args.out {
         inspect::write_pngs(dir, &patches)?;
         if !args.json {
-            println!(
+            say!(
                 "wrote {} patch images and atlas.png to {}",
                 patches.len(),
                 dir.display()
@@ -688,7 +704,7 @@ fn diff(args: &DiffArgs) -> Result<()> {
         None => None,
     };
     let m = arvo::metrics::compare(&a, &b, mask.as_deref());
-    println!(
+    say!(
         "{}",
         serde_json::to_string(&m).map_err(|e| Error::Input(e.to_string()))?
     );
