@@ -274,9 +274,10 @@ pub fn run(
     for texel in [2.0 * default_texel, default_texel, 0.5 * default_texel] {
         let mut s = scene_at(Some(texel))?;
         s.light.adaptive = None;
-        // a size the texel budget coarsened to one already swept is not swept twice
+        // a size the texel budget coarsened to (within 1 % of) one already swept is not swept
+        // twice
         let size = s.layout.texel_size;
-        if sizes.contains(&size) {
+        if sizes.iter().any(|&s| (s - size).abs() <= 0.01 * size) {
             log(&format!(
                 "texel {:.2} mm coarsened to {:.2} mm: swept already",
                 texel * 1000.0,
