@@ -81,6 +81,20 @@ pub fn render(scene: &Scene) -> Aov {
         };
         Vec3A::splat(kind as u8 as f32)
     });
+    // a pixel is one kind only if its 8 neighbours are that kind too: a sliver of a light or
+    // of glass that falls between the sub-pixel rays cannot leak into a diffuse mask
+    let raw: Vec<u8> = code.pixels.iter().map(|k| k.x as u8).collect();
+    let at = |x: i64, y: i64| {
+        raw[(y.clamp(0, h as i64 - 1) * w as i64 + x.clamp(0, w as i64 - 1)) as usize]
+    };
+    let eroded: Vec<u8> = (0..(w * h) as i64)
+        .map(|i| {
+            let (x, y) = (i % w as i64, i / w as i64);
+            let k = at(x, y);
+            let same = (-1..=1).all(|dy| (-1..=1).all(|dx| at(x + dx, y + dy) == k));
+            if same { k } else { u8::MAX }
+        })
+        .collect();
     let mut aov = Aov {
         width: w,
         height: h,
@@ -90,8 +104,8 @@ pub fn render(scene: &Scene) -> Aov {
         normal: Image::new(w, h),
         depth: Image::new(w, h),
     };
-    for (i, k) in code.pixels.iter().enumerate() {
-        aov.kind.push(match k.x as u8 {
+    for (i, &k) in eroded.iter().enumerate() {
+        aov.kind.push(match k {
             1 => HitKind::Diffuse,
             2 => HitKind::Specular,
             0 => HitKind::None,
@@ -136,8 +150,8 @@ pub fn write_mask(mask: &[bool], width: u32, path: &Path) -> Result<()> {
 }
 
 /// Writes the buffers into `dir`: `mask_diffuse.png`, `mask_specular.png`, `mask_none.png`
-/// (white where every sub-pixel ray hits that kind), `object.exr` (id in every channel, -1 for
-/// none), `albedo.exr`, `normal.exr`, `depth.exr`.
+/// (white where every sub-pixel ray of the pixel and of its 8 neighbours hits that kind),
+/// `object.exr` (id in every channel, -1 for none), `albedo.exr`, `normal.exr`, `depth.exr`.
 pub fn write(aov: &Aov, dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     for (name, kind) in [

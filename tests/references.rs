@@ -341,6 +341,26 @@ fn aov_buffers_describe_the_primary_hits() {
             Mixed => {}
         }
     }
+    // one kind only where all 8 neighbours are that kind too (nothing leaks in between rays)
+    let (w, h) = (s.settings.width as usize, s.settings.height as usize);
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            if aov.kind[y * w + x] == Diffuse {
+                for (dx, dy) in [
+                    (0, 1),
+                    (1, 0),
+                    (1, 1),
+                    (2, 0),
+                    (0, 2),
+                    (2, 2),
+                    (2, 1),
+                    (1, 2),
+                ] {
+                    assert_eq!(aov.kind[(y + dy - 1) * w + x + dx - 1], Diffuse);
+                }
+            }
+        }
+    }
     let dir = common::temp_dir("aov");
     arvo::aov::write(&aov, &dir).unwrap();
     let (w, h, mask) = arvo::aov::read_mask(&dir.join("mask_diffuse.png")).unwrap();
