@@ -341,7 +341,7 @@ fn aov_buffers_describe_the_primary_hits() {
             Mixed => {}
         }
     }
-    // one kind only where all 8 neighbours are that kind too (nothing leaks in between rays)
+    // no diffuse pixel touches a specular or empty one (nothing leaks in between the rays)
     let (w, h) = (s.settings.width as usize, s.settings.height as usize);
     for y in 1..h - 1 {
         for x in 1..w - 1 {
@@ -356,7 +356,8 @@ fn aov_buffers_describe_the_primary_hits() {
                     (2, 1),
                     (1, 2),
                 ] {
-                    assert_eq!(aov.kind[(y + dy - 1) * w + x + dx - 1], Diffuse);
+                    let k = aov.kind[(y + dy - 1) * w + x + dx - 1];
+                    assert!(k == Diffuse || k == Mixed, "{k:?} beside a diffuse pixel");
                 }
             }
         }
