@@ -144,11 +144,18 @@ struct AdaptiveArgs {
     /// photons (implies --adaptive; default 1: the split rule alone decides).
     #[arg(long, value_name = "FRACTION")]
     noise_target: Option<f64>,
+    /// Fixed texels (lightmap.texel_size) even where the scene asks for adaptive ones.
+    #[arg(long, conflicts_with_all = ["adaptive", "lightmap_budget", "noise_target"])]
+    fixed_texels: bool,
 }
 
 impl AdaptiveArgs {
     /// Applies the flags to `scene`.
     fn apply(&self, scene: &mut Scene) {
+        if self.fixed_texels {
+            scene.light.adaptive = None;
+            return;
+        }
         let wanted = self.adaptive || self.lightmap_budget.is_some() || self.noise_target.is_some();
         let current = scene.light.adaptive;
         if wanted || current.is_some() {
@@ -779,6 +786,11 @@ fn compare_cmd(args: &CompareArgs) -> Result<()> {
 }
 
 fn sweep(args: &SweepArgs) -> Result<()> {
+    if args.adaptive.fixed_texels {
+        return Err(Error::Input(
+            "--fixed-texels does not apply to sweep: it sweeps fixed and adaptive texels".into(),
+        ));
+    }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     let quiet = args.common.quiet;
     let base = scene_at_width(&args.scene, args.width, None)?;

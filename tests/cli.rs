@@ -406,6 +406,19 @@ fn adaptive_shards_merge_to_the_single_run_and_render_as_it() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("adaptive texels differ"));
     assert!(!dir.join("mixed.exr").exists());
+    // --fixed-texels overrides a scene's adaptive = true
+    let example = scenes().join("glass_ball.toml");
+    for (flag, adaptive) in [("--fixed-texels", false), ("--seed=3", true)] {
+        let out = dir.join(format!("example{adaptive}.exr"));
+        let o = light(&example, &out, &["--photons", "20000", flag]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let (_, patches, _) = arvo::lightmap::read(&out).unwrap();
+        assert_eq!(
+            patches.iter().any(|p| p.meta.tree.is_some()),
+            adaptive,
+            "{flag}"
+        );
+    }
     // budgets: none at all, and one below the coarsest adaptive lightmap, are refused
     for (budget, message) in [("0", "lightmap.budget_mb"), ("0.000001", "below the")] {
         let o = light(&scene, &dir.join("b.exr"), &["--lightmap-budget", budget]);
