@@ -2,7 +2,7 @@
 //! Fresnel-weighted dielectric reflection and refraction, Beer–Lambert absorption and the
 //! lecture's adaptive cut-off on each branch's weight.
 
-use crate::accel::SurfaceHit;
+use crate::accel::{Arrival, STATIC};
 use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
@@ -42,6 +42,18 @@ pub fn render_on(
     )
 }
 
+/// Sub-points per side that the lightmap is averaged over within a camera sample's film cell
+/// at a directly seen flat surface (2: four lookups per sample).
+const FOOTPRINT_SIDE: u32 = 2;
+
+/// The film cell a camera sample is jittered in (film coordinates) and its lens sample.
+struct Stratum {
+    x: f32,
+    y: f32,
+    side: f32,
+    lens: (f32, f32),
+}
+
 /// Per-render state of the eye pass.
 struct EyePass<'a> {
     scene: &'a Scene,
@@ -58,23 +70,32 @@ impl EyePass<'_> {
         let mut sum = Vec3A::ZERO;
         for k in 0..s.spp {
             let (jx, jy) = sampler.get_2d(k, 0);
+            let lens = sampler.get_2d(k, LENS_DIM);
             let ray = self.scene.camera.ray_through_lens(
                 x as f32 + jx,
                 y as f32 + jy,
                 s.width,
                 s.height,
-                sampler.get_2d(k, LENS_DIM),
+                lens,
             );
+            let (cx, cy, side) = sampler.film_cell(k);
+            let stratum = Stratum {
+                x: x as f32 + cx,
+                y: y as f32 + cy,
+                side,
+                lens,
+            };
             // with dispersion each sample carries one wavelength (weighted back to RGB), with
             // motion blur one time
             let (smp, w) = sampler.path_sample(k, spectral, moving);
-            sum += w * self.radiance(&ray, 0, w, &mut sampler, smp);
+            sum += w * self.radiance(&ray, 0, w, &mut sampler, smp, Some(&stratum));
         }
         sum / s.spp as f32
     }
 
     /// Radiance arriving along `ray` for camera sample `smp` (its wavelength and time);
-    /// `weight` is this branch's factor on the pixel.
+    /// `weight` is this branch's factor on the pixel; `stratum` is the sample's film cell for a
+    /// camera ray (None for secondary rays).
     fn radiance(
         &self,
         ray: &Ray,
@@ -82,6 +103,7 @@ impl EyePass<'_> {
         weight: Vec3A,
         sampler: &mut PixelSampler,
         smp: PathSample,
+        stratum: Option<&Stratum>,
     ) -> Vec3A {
         let scene = self.scene;
         let Some(arrival) = scene.accel.arrive(ray, smp.time) else {
@@ -100,7 +122,7 @@ impl EyePass<'_> {
                     * FRAC_1_PI
                     * (direct_light::irradiance(scene, sh.p, ng, ns, smp.time, |i| {
                         sampler.get_2d(smp.k, FIRST_LIGHT_DIM + i)
-                    }) + self.caustic(&sh, front))
+                    }) + self.caustic(&arrival, d, stratum, sampler))
             }
             Material::Mirror { reflectance } => {
                 let w = weight * reflectance;
@@ -108,7 +130,7 @@ impl EyePass<'_> {
                     return Vec3A::ZERO;
                 }
                 let r = spawn(sh.p, ng, reflect(d, ns));
-                reflectance * self.radiance(&r, depth + 1, w, sampler, smp)
+                reflectance * self.radiance(&r, depth + 1, w, sampler, smp, None)
             }
             Material::Dielectric {
                 ior,
@@ -137,31 +159,69 @@ impl EyePass<'_> {
                 let wr = weight * att * f;
                 if wr.max_element() >= threshold {
                     let r = spawn(sh.p, ng, reflect(d, ns));
-                    l += f * self.radiance(&r, depth + 1, wr, sampler, smp);
+                    l += f * self.radiance(&r, depth + 1, wr, sampler, smp, None);
                 }
                 // radiance crossing an interface scales by (n_incident / n_transmitted)^2
                 let tscale = (1.0 - f) / (eta * eta);
                 let wt = weight * att * tscale;
                 if let Some(t) = t.filter(|_| wt.max_element() >= threshold) {
                     let r = spawn(sh.p, -ng, t);
-                    l += tscale * self.radiance(&r, depth + 1, wt, sampler, smp);
+                    l += tscale * self.radiance(&r, depth + 1, wt, sampler, smp, None);
                 }
                 att * l
             }
         }
     }
 
-    /// Irradiance the light pass left at a diffuse point (zero when forward-only).
+    /// Irradiance the light pass left at a diffuse point (zero when forward-only). Seen
+    /// directly on a flat, static surface whose texel there is smaller than the camera sample's
+    /// film cell (`stratum`) projected onto it, it is the mean over stratified points of that
+    /// cell's projection: the box filter's expectation is unchanged, and a caustic sharper than
+    /// the cell costs no extra camera rays.
     #[inline]
-    fn caustic(&self, sh: &SurfaceHit, front: bool) -> Vec3A {
+    fn caustic(
+        &self,
+        arrival: &Arrival,
+        d: Vec3A,
+        stratum: Option<&Stratum>,
+        sampler: &mut PixelSampler,
+    ) -> Vec3A {
         let Some(e) = self.lightmap else {
             return Vec3A::ZERO;
         };
-        let layout = self.layout;
-        match layout.coords(self.scene.accel.shape(sh), &sh.info, sh.local_p, front) {
-            Some((patch, u, v)) => layout.filtered(e, patch, sh.info.local, u, v),
-            None => Vec3A::ZERO,
+        let (layout, sh) = (self.layout, &arrival.sh);
+        let shape = self.scene.accel.shape(sh);
+        let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.local_p, arrival.front) else {
+            return Vec3A::ZERO;
+        };
+        let centre = || layout.filtered(e, patch, sh.info.local, u, v);
+        let Some(st) = stratum.filter(|_| shape.is_flat() && sh.mover == STATIC) else {
+            return centre();
+        };
+        let (s, camera, ng) = (&self.scene.settings, &self.scene.camera, arrival.ng);
+        let cell_area = camera.pixel_footprint(d, arrival.t, d.dot(ng).abs(), s.width, s.height)
+            * st.side
+            * st.side;
+        if cell_area <= layout.areas[layout.texel(patch, sh.info.local, u, v)] {
+            return centre();
         }
+        let (mut sum, mut n) = (Vec3A::ZERO, 0u32);
+        let sub = st.side / FOOTPRINT_SIDE as f32;
+        for i in 0..FOOTPRINT_SIDE * FOOTPRINT_SIDE {
+            let fx = st.x + ((i % FOOTPRINT_SIDE) as f32 + sampler.get_1d()) * sub;
+            let fy = st.y + ((i / FOOTPRINT_SIDE) as f32 + sampler.get_1d()) * sub;
+            let (o, dir) = camera.film_ray(fx, fy, s.width, s.height, st.lens);
+            let t = (sh.p - o).dot(ng) / dir.dot(ng);
+            if !(t > 0.0 && t.is_finite()) {
+                continue;
+            }
+            if let Some(value) = layout.flat_lookup(e, shape, &sh.info, o + t * dir, arrival.front)
+            {
+                sum += value;
+                n += 1;
+            }
+        }
+        if n > 0 { sum / n as f32 } else { centre() }
     }
 }
 

@@ -94,6 +94,22 @@ impl PixelSampler {
         )
     }
 
+    /// The film cell sample `k` of dimension 0 is jittered in: its corner within the pixel and
+    /// its side (the whole pixel when the count is not a square).
+    #[inline]
+    pub fn film_cell(&self, k: u32) -> (f32, f32, f32) {
+        if self.side == 0 {
+            return (0.0, 0.0, 1.0);
+        }
+        let s = self.side as f32;
+        let cell = k % self.n;
+        (
+            (cell % self.side) as f32 / s,
+            (cell / self.side) as f32 / s,
+            1.0 / s,
+        )
+    }
+
     /// The wavelength and time of camera sample `k` and the RGB weight of the wavelength:
     /// a wavelength only in a `spectral` scene, a time only when `moving` (else 0).
     #[inline]

@@ -266,3 +266,56 @@ intensity = [5.0, 5.0, 5.0]
         assert!(img.pixels.iter().any(|p| p.max_element() > 0.0));
     }
 }
+
+#[test]
+fn a_lightmap_finer_than_the_pixel_is_box_filtered_without_bias_and_with_less_noise() {
+    // A checkerboard of 0 and 2 W/m^2 in 2 mm texels, seen head-on through 25 mm pixels at
+    // 16 samples (6 mm film cells): the box filter over a pixel gives E = 1. A lookup at each
+    // sample's point alone leaves a per-pixel rms of 1/12 (the bilinear checkerboard's spread
+    // 1/3 over 16 samples); averaging 2 x 2 points within each sample's film cell halves it.
+    let s = scene(
+        r#"
+[render]
+width = 32
+height = 32
+spp = 16
+[lightmap]
+texel_size = 0.002
+[camera]
+position = [0.0, 0.0, 3.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 15.0
+[materials.white]
+type = "diffuse"
+albedo = [1.0, 1.0, 1.0]
+[[shapes]]
+type = "quad"
+material = "white"
+origin = [-0.5, -0.5, 0.0]
+edge_u = [1.0, 0.0, 0.0]
+edge_v = [0.0, 1.0, 0.0]
+"#,
+    );
+    let patch = &s.layout.patches[0];
+    let arvo::lightmap::Mapping::Grid { w, .. } = patch.mapping else {
+        panic!("the quad should have a texel grid");
+    };
+    let field: Vec<Vec3A> = (0..s.layout.areas.len())
+        .map(|i| {
+            let (x, y) = (
+                (i - patch.first) % w as usize,
+                (i - patch.first) / w as usize,
+            );
+            Vec3A::splat(if (x + y) % 2 == 0 { 2.0 } else { 0.0 })
+        })
+        .collect();
+    let img = arvo::eye_pass::render(&s, Some(&field), &|| {});
+    let e: Vec<f64> = img.pixels.iter().map(|p| (p.x * PI) as f64).collect();
+    let mean = e.iter().sum::<f64>() / e.len() as f64;
+    let rms = (e.iter().map(|v| (v - 1.0).powi(2)).sum::<f64>() / e.len() as f64).sqrt();
+    assert!((mean - 1.0).abs() < 0.01, "mean irradiance {mean}, want 1");
+    assert!(
+        rms < 0.06,
+        "per-pixel rms {rms}: point lookups alone give 1/12"
+    );
+}

@@ -45,6 +45,12 @@ pub enum Shape {
 }
 
 impl Shape {
+    /// True for shapes that lie in one plane (triangle, quad, infinite plane).
+    #[inline]
+    pub fn is_flat(&self) -> bool {
+        matches!(self, Shape::Triangle(_) | Shape::Quad(_) | Shape::Plane(_))
+    }
+
     /// Distance to the nearest hit in `(ray.tmin, ray.tmax)`, or infinity.
     #[inline]
     pub fn intersect(&self, ray: &Ray, shear: &RayShear) -> f32 {

@@ -446,6 +446,49 @@ impl Layout {
         Some((base + offset + if front { 0 } else { sides }, u, v))
     }
 
+    /// Value of a per-texel `field` at point `p` of a primitive (`filtered`; zero where the
+    /// primitive has no patch there).
+    #[inline]
+    pub fn lookup(
+        &self,
+        field: &[Vec3A],
+        shape: &Shape,
+        info: &PrimInfo,
+        p: Vec3A,
+        front: bool,
+    ) -> Vec3A {
+        match self.coords(shape, info, p, front) {
+            Some((patch, u, v)) => self.filtered(field, patch, info.local, u, v),
+            None => Vec3A::ZERO,
+        }
+    }
+
+    /// `lookup` at a point `p` in the plane of a flat primitive (quad, plane, triangle); None
+    /// where `p` lies off the primitive or the primitive is not flat.
+    #[inline]
+    pub fn flat_lookup(
+        &self,
+        field: &[Vec3A],
+        shape: &Shape,
+        info: &PrimInfo,
+        p: Vec3A,
+        front: bool,
+    ) -> Option<Vec3A> {
+        let on = match shape {
+            Shape::Plane(_) => true,
+            Shape::Quad(q) => {
+                let (u, v) = quad_coords(q, p);
+                (0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v)
+            }
+            Shape::Triangle(t) => {
+                let (u, v) = barycentrics(t, p);
+                u >= 0.0 && v >= 0.0 && u + v <= 1.0
+            }
+            _ => false,
+        };
+        on.then(|| self.lookup(field, shape, info, p, front))
+    }
+
     /// The texel holding (u, v) of patch `patch` (`local`: the triangle within a mesh patch).
     #[inline]
     pub fn texel(&self, patch: usize, local: u32, u: f32, v: f32) -> usize {

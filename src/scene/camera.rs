@@ -98,15 +98,27 @@ impl Camera {
         height: u32,
         lens: (f32, f32),
     ) -> Ray {
+        let (origin, dir) = self.film_ray(x, y, width, height, lens);
+        Ray::new(origin, dir.normalize(), 0.0, f32::INFINITY)
+    }
+
+    /// Origin and direction (not normalised) of `ray_through_lens`.
+    #[inline]
+    pub fn film_ray(
+        &self,
+        x: f32,
+        y: f32,
+        width: u32,
+        height: u32,
+        lens: (f32, f32),
+    ) -> (Vec3A, Vec3A) {
         let (sx, sy) = self.film(x, y, width, height);
         let dir = self.forward + sx * self.right + sy * self.up;
         if self.lens_radius <= 0.0 {
-            return Ray::new(self.position, dir.normalize(), 0.0, f32::INFINITY);
+            return (self.position, dir);
         }
-        let (lx, ly) = concentric_disc(lens);
-        let origin = self.position + self.lens_radius * (lx * self.right + ly * self.up);
-        let focus = self.position + dir * self.focus_distance;
-        Ray::new(origin, (focus - origin).normalize(), 0.0, f32::INFINITY)
+        let origin = self.lens_point(lens);
+        (origin, self.position + dir * self.focus_distance - origin)
     }
 
     /// The lens point (m) that `lens` (a point of the unit square) maps to.
@@ -153,6 +165,22 @@ impl Camera {
     pub fn pixel_area(&self, width: u32, height: u32) -> f32 {
         let t = self.tan_half_fov;
         (2.0 * t) * (2.0 * t * height as f32 / width as f32) / (width as f32 * height as f32)
+    }
+
+    /// Area (m^2) one pixel covers on a surface seen along unit direction `dir` at distance
+    /// `dist`, with `cos_surface` the cosine between `dir` and the surface normal (pinhole
+    /// geometry; a thin lens blurs it further).
+    #[inline]
+    pub fn pixel_footprint(
+        &self,
+        dir: Vec3A,
+        dist: f32,
+        cos_surface: f32,
+        width: u32,
+        height: u32,
+    ) -> f32 {
+        let cos_axis = dir.dot(self.forward).max(1e-3);
+        self.pixel_area(width, height) * cos_axis.powi(3) * dist * dist / cos_surface.max(1e-3)
     }
 }
 
