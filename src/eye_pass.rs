@@ -122,7 +122,7 @@ impl EyePass<'_> {
                     * FRAC_1_PI
                     * (direct_light::irradiance(scene, sh.p, ng, ns, smp.time, |i| {
                         sampler.get_2d(smp.k, FIRST_LIGHT_DIM + i)
-                    }) + self.caustic(&arrival, d, stratum, sampler))
+                    }) + self.caustic(&arrival, d, stratum, smp.time, sampler))
             }
             Material::Mirror { reflectance } => {
                 let w = weight * reflectance;
@@ -176,14 +176,16 @@ impl EyePass<'_> {
     /// Irradiance the light pass left at a diffuse point (zero when forward-only). Seen
     /// directly on a flat, static surface whose texel there is smaller than the camera sample's
     /// film cell (`stratum`) projected onto it, it is the mean over stratified points of that
-    /// cell's projection: the box filter's expectation is unchanged, and a caustic sharper than
-    /// the cell costs no extra camera rays.
+    /// cell's projection that the camera sees at shutter fraction `time`: the box filter's
+    /// expectation is unchanged, and a caustic sharper than the cell costs no extra camera
+    /// rays, only shadow-ray-like visibility tests.
     #[inline]
     fn caustic(
         &self,
         arrival: &Arrival,
         d: Vec3A,
         stratum: Option<&Stratum>,
+        time: f32,
         sampler: &mut PixelSampler,
     ) -> Vec3A {
         let Some(e) = self.lightmap else {
@@ -215,8 +217,14 @@ impl EyePass<'_> {
             if !(t > 0.0 && t.is_finite()) {
                 continue;
             }
-            if let Some(value) = layout.flat_lookup(e, shape, &sh.info, o + t * dir, arrival.front)
-            {
+            let Some(value) = layout.flat_lookup(e, shape, &sh.info, o + t * dir, arrival.front)
+            else {
+                continue;
+            };
+            // a point hidden behind something nearer (a silhouette in the cell) is not seen
+            let len = dir.length();
+            let sight = Ray::new(o, dir / len, 0.0, t * len * (1.0 - 1e-4));
+            if !self.scene.accel.occluded(&sight, time) {
                 sum += value;
                 n += 1;
             }

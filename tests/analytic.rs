@@ -267,13 +267,10 @@ intensity = [5.0, 5.0, 5.0]
     }
 }
 
-#[test]
-fn a_lightmap_finer_than_the_pixel_is_box_filtered_without_bias_and_with_less_noise() {
-    // A checkerboard of 0 and 2 W/m^2 in 2 mm texels, seen head-on through 25 mm pixels at
-    // 16 samples (6 mm film cells): the box filter over a pixel gives E = 1. A lookup at each
-    // sample's point alone leaves a per-pixel rms of 1/12 (the bilinear checkerboard's spread
-    // 1/3 over 16 samples); averaging 2 x 2 points within each sample's film cell halves it.
-    let s = scene(
+/// A 1 m white quad at z = 0 in 2 mm texels, seen head-on from z = 3 through 25 mm pixels at
+/// 16 samples; `extra` adds shapes.
+fn fine_texel_quad(extra: &str) -> arvo::scene::Scene {
+    scene(&format!(
         r#"
 [render]
 width = 32
@@ -294,21 +291,36 @@ material = "white"
 origin = [-0.5, -0.5, 0.0]
 edge_u = [1.0, 0.0, 0.0]
 edge_v = [0.0, 1.0, 0.0]
-"#,
-    );
+{extra}"#
+    ))
+}
+
+/// A lightmap on `s`'s first patch (the quad at z = 0) of `e(texel x, texel y, texel centre's
+/// world x)`, zero elsewhere.
+fn quad_lightmap(s: &arvo::scene::Scene, e: impl Fn(usize, usize, f32) -> f32) -> Vec<Vec3A> {
     let patch = &s.layout.patches[0];
-    let arvo::lightmap::Mapping::Grid { w, .. } = patch.mapping else {
+    let arvo::lightmap::Mapping::Grid { w, h } = patch.mapping else {
         panic!("the quad should have a texel grid");
     };
-    let field: Vec<Vec3A> = (0..s.layout.areas.len())
-        .map(|i| {
-            let (x, y) = (
-                (i - patch.first) % w as usize,
-                (i - patch.first) / w as usize,
-            );
-            Vec3A::splat(if (x + y) % 2 == 0 { 2.0 } else { 0.0 })
-        })
-        .collect();
+    let (w, h) = (w as usize, h as usize);
+    (0..s.layout.areas.len())
+        .map(
+            |i| match i.checked_sub(patch.first).filter(|&j| j < w * h) {
+                Some(j) => Vec3A::splat(e(j % w, j / w, -0.5 + (j % w) as f32 * 0.002 + 0.001)),
+                None => Vec3A::ZERO,
+            },
+        )
+        .collect()
+}
+
+#[test]
+fn a_lightmap_finer_than_the_pixel_is_box_filtered_without_bias_and_with_less_noise() {
+    // A checkerboard of 0 and 2 W/m^2 in 2 mm texels, seen head-on through 25 mm pixels at
+    // 16 samples (6 mm film cells): the box filter over a pixel gives E = 1. A lookup at each
+    // sample's point alone leaves a per-pixel rms of 1/12 (the bilinear checkerboard's spread
+    // 1/3 over 16 samples); averaging 2 x 2 points within each sample's film cell halves it.
+    let s = fine_texel_quad("");
+    let field = quad_lightmap(&s, |x, y, _| if (x + y) % 2 == 0 { 2.0 } else { 0.0 });
     let img = arvo::eye_pass::render(&s, Some(&field), &|| {});
     let e: Vec<f64> = img.pixels.iter().map(|p| (p.x * PI) as f64).collect();
     let mean = e.iter().sum::<f64>() / e.len() as f64;
@@ -318,4 +330,37 @@ edge_v = [0.0, 1.0, 0.0]
         rms < 0.06,
         "per-pixel rms {rms}: point lookups alone give 1/12"
     );
+}
+
+#[test]
+fn lightmap_points_hidden_behind_a_silhouette_are_not_averaged_into_a_pixel() {
+    // A black card at z = 1 hides the quad's x < 7.5 mm part (an edge inside a film cell, not
+    // on a cell boundary). Light stored where the camera cannot see (texel centres 2.5 mm or
+    // more behind the silhouette, which no visible point interpolates) must not change the
+    // image, though sub-points of film cells that straddle the card's edge land behind it.
+    let s = fine_texel_quad(
+        r#"
+[materials.black]
+type = "diffuse"
+albedo = [0.0, 0.0, 0.0]
+[[shapes]]
+type = "quad"
+material = "black"
+origin = [-1.0, -1.0, 1.0]
+edge_u = [1.005, 0.0, 0.0]
+edge_v = [0.0, 2.0, 0.0]
+"#,
+    );
+    let render = |hidden: f32| {
+        let field = quad_lightmap(&s, |_, _, x| if x < 0.0055 { hidden } else { 1.0 });
+        arvo::eye_pass::render(&s, Some(&field), &|| {})
+    };
+    let (dark, bright) = (render(1.0), render(100.0));
+    assert!(
+        dark.pixels.iter().any(|p| p.x > 0.3),
+        "the visible half should be lit"
+    );
+    for (i, (a, b)) in dark.pixels.iter().zip(&bright.pixels).enumerate() {
+        assert_eq!(a, b, "pixel {i} sees light stored behind the card");
+    }
 }
