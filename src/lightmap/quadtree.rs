@@ -190,7 +190,13 @@ impl Quadtree {
         let (x0, y0) = (fx as u32, fy as u32);
         let (x1, y1) = ((x0 + 1).min(nw - 1), (y0 + 1).min(nh - 1));
         let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
+        // the own leaf's cell at this level is one of the four corners: no descent for it
+        let cell = |x: f32, n: u32| ((x * n as f32) as u32).min(n - 1);
+        let (ox, oy) = (cell(u.max(0.0), nw), cell(v.max(0.0), nh));
         let at = |x: u32, y: u32| {
+            if (x, y) == (ox, oy) {
+                return leaf(own);
+            }
             let (slot, d) =
                 self.descend((x as f32 + 0.5) / nw as f32, (y as f32 + 0.5) / nh as f32);
             leaf(if d == depth { slot } else { own })
