@@ -8,7 +8,9 @@ use crate::geometry::offset_origin;
 use crate::image_io::Image;
 use crate::lightmap::Layout;
 use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
-use crate::sampling::{FIRST_LIGHT_DIM, LENS_DIM, PathSample, PixelSampler, stream};
+use crate::sampling::{
+    FIRST_LIGHT_DIM, LENS_DIM, PathSample, PixelSampler, hash_2d, mix64, stream,
+};
 use crate::scene::{Material, Scene};
 use glam::Vec3A;
 use obvhs::ray::Ray;
@@ -46,12 +48,18 @@ pub fn render_on(
 /// at a directly seen flat surface (2: four lookups per sample).
 const FOOTPRINT_SIDE: u32 = 2;
 
-/// The film cell a camera sample is jittered in (film coordinates) and its lens sample.
+/// Mixed into the seed for the footprint points' jitter.
+const FOOTPRINT_SALT: u64 = 0xF00D_5EED_CE11_u64;
+
+/// The film cell a camera sample is jittered in (film coordinates), its lens sample and the
+/// key of its footprint points' jitter (drawn apart from the pixel's stream, so two-pass and
+/// forward-only trace the same camera paths).
 struct Stratum {
     x: f32,
     y: f32,
     side: f32,
     lens: (f32, f32),
+    key: u64,
 }
 
 /// Per-render state of the eye pass.
@@ -65,7 +73,9 @@ impl EyePass<'_> {
     /// Box-filtered radiance of pixel (x, y): the mean over `spp` jittered film points in it.
     fn pixel(&self, x: u32, y: u32) -> Vec3A {
         let s = &self.scene.settings;
-        let mut sampler = PixelSampler::new(stream(s.seed, (y as u64) << 32 | x as u64), s.spp);
+        let pixel = (y as u64) << 32 | x as u64;
+        let mut sampler = PixelSampler::new(stream(s.seed, pixel), s.spp);
+        let footprint_key = mix64(mix64(s.seed ^ FOOTPRINT_SALT) ^ pixel) << 20;
         let (spectral, moving) = (self.scene.spectral, self.scene.motion_blur);
         let mut sum = Vec3A::ZERO;
         for k in 0..s.spp {
@@ -84,6 +94,7 @@ impl EyePass<'_> {
                 y: y as f32 + cy,
                 side,
                 lens,
+                key: footprint_key ^ ((k as u64) << 2),
             };
             // with dispersion each sample carries one wavelength (weighted back to RGB), with
             // motion blur one time
@@ -122,7 +133,7 @@ impl EyePass<'_> {
                     * FRAC_1_PI
                     * (direct_light::irradiance(scene, sh.p, ng, ns, smp.time, |i| {
                         sampler.get_2d(smp.k, FIRST_LIGHT_DIM + i)
-                    }) + self.caustic(&arrival, d, stratum, smp.time, sampler))
+                    }) + self.caustic(&arrival, stratum, smp.time))
             }
             Material::Mirror { reflectance } => {
                 let w = weight * reflectance;
@@ -174,62 +185,63 @@ impl EyePass<'_> {
     }
 
     /// Irradiance the light pass left at a diffuse point (zero when forward-only). Seen
-    /// directly on a flat, static surface whose texel there is smaller than the camera sample's
-    /// film cell (`stratum`) projected onto it, it is the mean over stratified points of that
-    /// cell's projection that the camera sees at shutter fraction `time`: the box filter's
-    /// expectation is unchanged, and a caustic sharper than the cell costs no extra camera
-    /// rays, only shadow-ray-like visibility tests.
+    /// directly on a flat, static surface whose texel under the camera sample's film cell
+    /// (`stratum`) is smaller than the cell projected onto it, it is the mean over 2x2
+    /// stratified points of the cell, each projected onto the surface's plane, where the camera
+    /// sees the surface there at shutter fraction `time`, and the hit point's own value where
+    /// not. Both the choice (made per cell, from its centre) and the stand-in keep the
+    /// expectation of the hit-point lookup, the box filter over the pixel: a caustic sharper
+    /// than the cell costs less noise and no extra camera rays, only visibility tests.
     #[inline]
-    fn caustic(
-        &self,
-        arrival: &Arrival,
-        d: Vec3A,
-        stratum: Option<&Stratum>,
-        time: f32,
-        sampler: &mut PixelSampler,
-    ) -> Vec3A {
+    fn caustic(&self, arrival: &Arrival, stratum: Option<&Stratum>, time: f32) -> Vec3A {
         let Some(e) = self.lightmap else {
             return Vec3A::ZERO;
         };
-        let (layout, sh) = (self.layout, &arrival.sh);
+        let (layout, sh, front) = (self.layout, &arrival.sh, arrival.front);
         let shape = self.scene.accel.shape(sh);
-        let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.local_p, arrival.front) else {
+        let local = sh.info.local;
+        let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.local_p, front) else {
             return Vec3A::ZERO;
         };
-        let centre = || layout.filtered(e, patch, sh.info.local, u, v);
+        let own = layout.filtered(e, patch, local, u, v);
         let Some(st) = stratum.filter(|_| shape.is_flat() && sh.mover == STATIC) else {
-            return centre();
+            return own;
         };
         let (s, camera, ng) = (&self.scene.settings, &self.scene.camera, arrival.ng);
-        let cell_area = camera.pixel_footprint(d, arrival.t, d.dot(ng).abs(), s.width, s.height)
-            * st.side
-            * st.side;
-        if cell_area <= layout.areas[layout.texel(patch, sh.info.local, u, v)] {
-            return centre();
-        }
-        let (mut sum, mut n) = (Vec3A::ZERO, 0u32);
-        let sub = st.side / FOOTPRINT_SIDE as f32;
-        for i in 0..FOOTPRINT_SIDE * FOOTPRINT_SIDE {
-            let fx = st.x + ((i % FOOTPRINT_SIDE) as f32 + sampler.get_1d()) * sub;
-            let fy = st.y + ((i / FOOTPRINT_SIDE) as f32 + sampler.get_1d()) * sub;
+        // film point -> (unit direction, distance, texel coords) where its ray meets the surface
+        let onto = |fx: f32, fy: f32| {
             let (o, dir) = camera.film_ray(fx, fy, s.width, s.height, st.lens);
             let t = (sh.p - o).dot(ng) / dir.dot(ng);
-            if !(t > 0.0 && t.is_finite()) {
-                continue;
-            }
-            let Some(value) = layout.flat_lookup(e, shape, &sh.info, o + t * dir, arrival.front)
-            else {
-                continue;
-            };
-            // a point hidden behind something nearer (a silhouette in the cell) is not seen
             let len = dir.length();
-            let sight = Ray::new(o, dir / len, 0.0, t * len * (1.0 - 1e-4));
-            if !self.scene.accel.occluded(&sight, time) {
-                sum += value;
-                n += 1;
-            }
+            (t > 0.0 && t.is_finite())
+                .then(|| layout.flat_coords(shape, &sh.info, o + t * dir, front))
+                .flatten()
+                .map(|c| (o, dir / len, t * len, c))
+        };
+        let half = 0.5 * st.side;
+        let fine = onto(st.x + half, st.y + half).is_none_or(|(_, d, dist, (p, u, v))| {
+            let cell = camera.pixel_footprint(d, dist, d.dot(ng).abs(), s.width, s.height);
+            cell * st.side * st.side > layout.areas[layout.texel(p, local, u, v)]
+        });
+        if !fine {
+            return own;
         }
-        if n > 0 { sum / n as f32 } else { centre() }
+        let sub = st.side / FOOTPRINT_SIDE as f32;
+        let mut sum = Vec3A::ZERO;
+        for i in 0..FOOTPRINT_SIDE * FOOTPRINT_SIDE {
+            let (jx, jy) = hash_2d(st.key ^ i as u64);
+            let fx = st.x + ((i % FOOTPRINT_SIDE) as f32 + jx) * sub;
+            let fy = st.y + ((i / FOOTPRINT_SIDE) as f32 + jy) * sub;
+            let seen = onto(fx, fy).filter(|&(o, d, dist, _)| {
+                // hidden behind something nearer (a silhouette in the cell): not seen
+                let sight = Ray::new(o, d, 0.0, dist * (1.0 - 1e-4));
+                !self.scene.accel.occluded(&sight, time)
+            });
+            sum += seen.map_or(own, |(_, _, _, (p, u, v))| {
+                layout.filtered(e, p, local, u, v)
+            });
+        }
+        sum / (FOOTPRINT_SIDE * FOOTPRINT_SIDE) as f32
     }
 }
 

@@ -14,6 +14,14 @@ pub fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// A point of [0, 1)^2 that depends only on `key` (a stateless draw: no stream advances).
+#[inline]
+pub fn hash_2d(key: u64) -> (f32, f32) {
+    let h = mix64(key);
+    let unit = |bits: u64| (bits & 0xFF_FFFF) as f32 / (1u32 << 24) as f32;
+    (unit(h >> 40), unit(h >> 8))
+}
+
 /// The random stream of one unit of work (a pixel, a photon batch) for `seed`: the same
 /// stream whichever thread runs it, so images do not depend on the thread count.
 #[inline]

@@ -295,9 +295,13 @@ edge_v = [0.0, 1.0, 0.0]
     ))
 }
 
-/// A lightmap on `s`'s first patch (the quad at z = 0) of `e(texel x, texel y, texel centre's
-/// world x)`, zero elsewhere.
-fn quad_lightmap(s: &arvo::scene::Scene, e: impl Fn(usize, usize, f32) -> f32) -> Vec<Vec3A> {
+/// A lightmap on `s`'s first patch (a quad at z = 0 in 2 mm texels whose edges start at world
+/// x = `x0`) of `e(texel x, texel y, texel centre's world x)`, zero elsewhere.
+fn quad_lightmap(
+    s: &arvo::scene::Scene,
+    x0: f32,
+    e: impl Fn(usize, usize, f32) -> f32,
+) -> Vec<Vec3A> {
     let patch = &s.layout.patches[0];
     let arvo::lightmap::Mapping::Grid { w, h } = patch.mapping else {
         panic!("the quad should have a texel grid");
@@ -306,7 +310,7 @@ fn quad_lightmap(s: &arvo::scene::Scene, e: impl Fn(usize, usize, f32) -> f32) -
     (0..s.layout.areas.len())
         .map(
             |i| match i.checked_sub(patch.first).filter(|&j| j < w * h) {
-                Some(j) => Vec3A::splat(e(j % w, j / w, -0.5 + (j % w) as f32 * 0.002 + 0.001)),
+                Some(j) => Vec3A::splat(e(j % w, j / w, x0 + (j % w) as f32 * 0.002 + 0.001)),
                 None => Vec3A::ZERO,
             },
         )
@@ -320,7 +324,7 @@ fn a_lightmap_finer_than_the_pixel_is_box_filtered_without_bias_and_with_less_no
     // sample's point alone leaves a per-pixel rms of 1/12 (the bilinear checkerboard's spread
     // 1/3 over 16 samples); averaging 2 x 2 points within each sample's film cell halves it.
     let s = fine_texel_quad("");
-    let field = quad_lightmap(&s, |x, y, _| if (x + y) % 2 == 0 { 2.0 } else { 0.0 });
+    let field = quad_lightmap(&s, -0.5, |x, y, _| if (x + y) % 2 == 0 { 2.0 } else { 0.0 });
     let img = arvo::eye_pass::render(&s, Some(&field), &|| {});
     let e: Vec<f64> = img.pixels.iter().map(|p| (p.x * PI) as f64).collect();
     let mean = e.iter().sum::<f64>() / e.len() as f64;
@@ -352,7 +356,7 @@ edge_v = [0.0, 2.0, 0.0]
 "#,
     );
     let render = |hidden: f32| {
-        let field = quad_lightmap(&s, |_, _, x| if x < 0.0055 { hidden } else { 1.0 });
+        let field = quad_lightmap(&s, -0.5, |_, _, x| if x < 0.0055 { hidden } else { 1.0 });
         arvo::eye_pass::render(&s, Some(&field), &|| {})
     };
     let (dark, bright) = (render(1.0), render(100.0));
@@ -362,5 +366,80 @@ edge_v = [0.0, 2.0, 0.0]
     );
     for (i, (a, b)) in dark.pixels.iter().zip(&bright.pixels).enumerate() {
         assert_eq!(a, b, "pixel {i} sees light stored behind the card");
+    }
+}
+
+#[test]
+fn averaging_a_lightmap_over_film_cells_keeps_the_box_filter_at_a_surface_edge() {
+    // A quad whose left edge x_e cuts a pixel column inside a film cell, with a bright first
+    // column of 2 mm texels (50 W/m^2, then 1; bilinear: 50 up to the first texel centre, down
+    // to 1 at the second). The mean over seeds of each pixel must be the integral of E over the
+    // part of the pixel the quad covers / pi. Averaging only the sub-points that land on the
+    // quad would weight the narrow strip of the cut sub-cells as much as whole ones (6 % too
+    // dark here).
+    let x_e = 0.008;
+    let s = |seed: u32| {
+        scene(&format!(
+            r#"
+[render]
+width = 32
+height = 32
+spp = 16
+seed = {seed}
+[lightmap]
+texel_size = 0.002
+[camera]
+position = [0.0, 0.0, 3.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 15.0
+[materials.white]
+type = "diffuse"
+albedo = [1.0, 1.0, 1.0]
+[[shapes]]
+type = "quad"
+material = "white"
+origin = [{x_e}, -0.5, 0.0]
+edge_u = [0.5, 0.0, 0.0]
+edge_v = [0.0, 1.0, 0.0]
+"#
+        ))
+    };
+    let e = |x: f32| 50.0 - 49.0 * ((x - x_e - 0.001) / 0.002).clamp(0.0, 1.0);
+    let seeds = 48;
+    let mut mean = vec![0.0f64; 32];
+    for seed in 0..seeds {
+        let sc = s(seed);
+        let field = quad_lightmap(&sc, x_e, |x, _, _| if x == 0 { 50.0 } else { 1.0 });
+        let img = arvo::eye_pass::render(&sc, Some(&field), &|| {});
+        for (i, p) in img.pixels.iter().enumerate() {
+            mean[i % 32] += (p.x * PI) as f64 / (32 * seeds) as f64;
+        }
+    }
+    // pixel column i covers x in [x0 + i w, x0 + (i + 1) w] on the plane z = 0
+    let half_width = 3.0 * (7.5f64).to_radians().tan();
+    let w = 2.0 * half_width / 32.0;
+    let integral = |a: f64, b: f64| {
+        // E integrated from a to b (midpoint rule, fine enough for a kinked linear function)
+        let n = 4000;
+        (0..n)
+            .map(|k| e((a + (b - a) * (k as f64 + 0.5) / n as f64) as f32) as f64)
+            .sum::<f64>()
+            * (b - a)
+            / n as f64
+    };
+    for (col, &got) in mean.iter().enumerate().take(19).skip(15) {
+        let (a, b) = (
+            -half_width + col as f64 * w,
+            -half_width + (col + 1) as f64 * w,
+        );
+        let want = if b <= x_e as f64 {
+            0.0
+        } else {
+            integral(a.max(x_e as f64), b) / w
+        };
+        assert!(
+            (got - want).abs() < 1e-2 * want.max(1.0),
+            "column {col}: mean irradiance {got}, want {want}"
+        );
     }
 }

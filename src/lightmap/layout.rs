@@ -446,34 +446,17 @@ impl Layout {
         Some((base + offset + if front { 0 } else { sides }, u, v))
     }
 
-    /// Value of a per-texel `field` at point `p` of a primitive (`filtered`; zero where the
-    /// primitive has no patch there).
+    /// `coords` of a point `p` in the plane of a flat primitive (quad, plane, triangle); None
+    /// where `p` lies off the primitive, off its patch (a plane's region) or the primitive is
+    /// not flat.
     #[inline]
-    pub fn lookup(
+    pub fn flat_coords(
         &self,
-        field: &[Vec3A],
         shape: &Shape,
         info: &PrimInfo,
         p: Vec3A,
         front: bool,
-    ) -> Vec3A {
-        match self.coords(shape, info, p, front) {
-            Some((patch, u, v)) => self.filtered(field, patch, info.local, u, v),
-            None => Vec3A::ZERO,
-        }
-    }
-
-    /// `lookup` at a point `p` in the plane of a flat primitive (quad, plane, triangle); None
-    /// where `p` lies off the primitive or the primitive is not flat.
-    #[inline]
-    pub fn flat_lookup(
-        &self,
-        field: &[Vec3A],
-        shape: &Shape,
-        info: &PrimInfo,
-        p: Vec3A,
-        front: bool,
-    ) -> Option<Vec3A> {
+    ) -> Option<(usize, f32, f32)> {
         let on = match shape {
             Shape::Plane(_) => true,
             Shape::Quad(q) => {
@@ -486,7 +469,11 @@ impl Layout {
             }
             _ => false,
         };
-        on.then(|| self.lookup(field, shape, info, p, front))
+        if on {
+            self.coords(shape, info, p, front)
+        } else {
+            None
+        }
     }
 
     /// The texel holding (u, v) of patch `patch` (`local`: the triangle within a mesh patch).
