@@ -208,7 +208,8 @@ impl EyePass<'_> {
             return own;
         };
         let (s, camera, ng) = (&self.scene.settings, &self.scene.camera, arrival.ng);
-        // film point -> (unit direction, distance, texel coords) where its ray meets the surface
+        // film point -> (ray origin, unit direction, distance, texel coords) where its ray meets
+        // the surface
         let onto = |fx: f32, fy: f32| {
             let (o, dir) = camera.film_ray(fx, fy, s.width, s.height, st.lens);
             let t = (sh.p - o).dot(ng) / dir.dot(ng);

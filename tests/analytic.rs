@@ -267,15 +267,16 @@ intensity = [5.0, 5.0, 5.0]
     }
 }
 
-/// A 1 m white quad at z = 0 in 2 mm texels, seen head-on from z = 3 through 25 mm pixels at
-/// 16 samples; `extra` adds shapes.
-fn fine_texel_quad(extra: &str) -> arvo::scene::Scene {
+/// A 1 m white quad at z = 0 from x = `x0` (y from -0.5) in 2 mm texels, seen head-on from
+/// z = 3 through 25 mm pixels at 16 samples with `seed`; `extra` adds shapes.
+fn fine_texel_quad(x0: f32, seed: u64, extra: &str) -> arvo::scene::Scene {
     scene(&format!(
         r#"
 [render]
 width = 32
 height = 32
 spp = 16
+seed = {seed}
 [lightmap]
 texel_size = 0.002
 [camera]
@@ -288,15 +289,14 @@ albedo = [1.0, 1.0, 1.0]
 [[shapes]]
 type = "quad"
 material = "white"
-origin = [-0.5, -0.5, 0.0]
+origin = [{x0}, -0.5, 0.0]
 edge_u = [1.0, 0.0, 0.0]
 edge_v = [0.0, 1.0, 0.0]
 {extra}"#
     ))
 }
 
-/// A lightmap on `s`'s first patch (a quad at z = 0 in 2 mm texels whose edges start at world
-/// x = `x0`) of `e(texel x, texel y, texel centre's world x)`, zero elsewhere.
+/// A lightmap on `s`'s first patch (`fine_texel_quad`'s quad, from x = `x0`) of `e(texel x, texel y, texel centre's world x)`, zero elsewhere.
 fn quad_lightmap(
     s: &arvo::scene::Scene,
     x0: f32,
@@ -323,7 +323,7 @@ fn a_lightmap_finer_than_the_pixel_is_box_filtered_without_bias_and_with_less_no
     // 16 samples (6 mm film cells): the box filter over a pixel gives E = 1. A lookup at each
     // sample's point alone leaves a per-pixel rms of 1/12 (the bilinear checkerboard's spread
     // 1/3 over 16 samples); averaging 2 x 2 points within each sample's film cell halves it.
-    let s = fine_texel_quad("");
+    let s = fine_texel_quad(-0.5, 0, "");
     let field = quad_lightmap(&s, -0.5, |x, y, _| if (x + y) % 2 == 0 { 2.0 } else { 0.0 });
     let img = arvo::eye_pass::render(&s, Some(&field), &|| {});
     let e: Vec<f64> = img.pixels.iter().map(|p| (p.x * PI) as f64).collect();
@@ -343,6 +343,8 @@ fn lightmap_points_hidden_behind_a_silhouette_are_not_averaged_into_a_pixel() {
     // more behind the silhouette, which no visible point interpolates) must not change the
     // image, though sub-points of film cells that straddle the card's edge land behind it.
     let s = fine_texel_quad(
+        -0.5,
+        0,
         r#"
 [materials.black]
 type = "diffuse"
@@ -378,37 +380,11 @@ fn averaging_a_lightmap_over_film_cells_keeps_the_box_filter_at_a_surface_edge()
     // quad would weight the narrow strip of the cut sub-cells as much as whole ones (6 % too
     // dark here).
     let x_e = 0.008;
-    let s = |seed: u32| {
-        scene(&format!(
-            r#"
-[render]
-width = 32
-height = 32
-spp = 16
-seed = {seed}
-[lightmap]
-texel_size = 0.002
-[camera]
-position = [0.0, 0.0, 3.0]
-look_at = [0.0, 0.0, 0.0]
-fov = 15.0
-[materials.white]
-type = "diffuse"
-albedo = [1.0, 1.0, 1.0]
-[[shapes]]
-type = "quad"
-material = "white"
-origin = [{x_e}, -0.5, 0.0]
-edge_u = [0.5, 0.0, 0.0]
-edge_v = [0.0, 1.0, 0.0]
-"#
-        ))
-    };
     let e = |x: f32| 50.0 - 49.0 * ((x - x_e - 0.001) / 0.002).clamp(0.0, 1.0);
     let seeds = 48;
     let mut mean = vec![0.0f64; 32];
     for seed in 0..seeds {
-        let sc = s(seed);
+        let sc = fine_texel_quad(x_e, seed, "");
         let field = quad_lightmap(&sc, x_e, |x, _, _| if x == 0 { 50.0 } else { 1.0 });
         let img = arvo::eye_pass::render(&sc, Some(&field), &|| {});
         for (i, p) in img.pixels.iter().enumerate() {

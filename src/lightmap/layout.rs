@@ -457,23 +457,15 @@ impl Layout {
         p: Vec3A,
         front: bool,
     ) -> Option<(usize, f32, f32)> {
+        // a quad's and a triangle's coords are their own (u, v) and barycentrics
+        let (patch, u, v) = self.coords(shape, info, p, front)?;
         let on = match shape {
             Shape::Plane(_) => true,
-            Shape::Quad(q) => {
-                let (u, v) = quad_coords(q, p);
-                (0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v)
-            }
-            Shape::Triangle(t) => {
-                let (u, v) = barycentrics(t, p);
-                u >= 0.0 && v >= 0.0 && u + v <= 1.0
-            }
+            Shape::Quad(_) => (0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v),
+            Shape::Triangle(_) => u >= 0.0 && v >= 0.0 && u + v <= 1.0,
             _ => false,
         };
-        if on {
-            self.coords(shape, info, p, front)
-        } else {
-            None
-        }
+        on.then_some((patch, u, v))
     }
 
     /// The texel holding (u, v) of patch `patch` (`local`: the triangle within a mesh patch).
