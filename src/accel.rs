@@ -21,7 +21,7 @@ pub struct PrimInfo {
     pub object: u32,
     /// Index into the corner-normal table, or `NO_NORMALS`.
     pub normals: u32,
-    /// First lightmap patch of its object, or `lightmap::NO_PATCH`.
+    /// First lightmap patch of its object, or `NO_PATCH`.
     pub patch: u32,
     /// Index of the triangle within its mesh (0 for other shapes).
     pub local: u32,
@@ -34,7 +34,7 @@ impl PrimInfo {
             material,
             object,
             normals: NO_NORMALS,
-            patch: crate::lightmap::NO_PATCH,
+            patch: NO_PATCH,
             local: 0,
         }
     }
@@ -59,6 +59,9 @@ pub fn object_runs<T>(
 
 /// `PrimInfo::normals` of a primitive shaded by its geometric normal.
 pub const NO_NORMALS: u32 = u32::MAX;
+
+/// `PrimInfo::patch` of a primitive that receives no lightmap (specular, emitter).
+pub const NO_PATCH: u32 = u32::MAX;
 
 /// `mover` of a static primitive.
 pub const STATIC: u32 = u32::MAX;

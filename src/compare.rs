@@ -5,7 +5,7 @@ use crate::aov::{self, HitKind};
 use crate::error::{Error, Result};
 use crate::false_colour::{linear_colour, with_colour_bar};
 use crate::image_io::{self, Image};
-use crate::light_pass::{self, LightPassOptions};
+use crate::light_pass::LightPassOptions;
 use crate::metrics::{Metrics, compare};
 use crate::scene::Scene;
 use serde::Serialize;
@@ -91,19 +91,12 @@ pub fn run(scene: &Scene, opts: &CompareOptions, log: &dyn Fn(&str)) -> Result<C
     let forward_metrics = judge(&forward, t.elapsed().as_secs_f64());
     log("forward-only done");
     let t = Instant::now();
-    let (adaptive, lm, _) = light_pass::run_scene(
-        scene,
-        &LightPassOptions {
-            photons: scene.light.photons,
-            seed: s.seed,
-            shard: (0, 1),
-        },
-        no,
-    )
-    .map_err(Error::Input)?;
-    let layout = adaptive.as_ref().unwrap_or(&scene.layout);
-    let e = lm.irradiance(&layout.areas);
-    let twopass = crate::eye_pass::render_on(scene, layout, Some(&e), no);
+    let opts = LightPassOptions {
+        photons: scene.light.photons,
+        seed: s.seed,
+        shard: (0, 1),
+    };
+    let twopass = crate::render::two_pass(scene, &opts, &crate::render::Silent)?.image;
     let twopass_metrics = judge(&twopass, t.elapsed().as_secs_f64());
     log("two-pass done");
     Ok(Comparison {

@@ -6,7 +6,7 @@ use crate::accel::{Arrival, STATIC};
 use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
-use crate::lightmap::Layout;
+use crate::lightmap::Irradiance;
 use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
 use crate::sampling::{
     FIRST_LIGHT_DIM, LENS_DIM, PathSample, PixelSampler, hash_2d, mix64, stream,
@@ -17,25 +17,15 @@ use obvhs::ray::Ray;
 use std::f32::consts::FRAC_1_PI;
 
 /// Renders the scene with its settings; `tile_done` is called once per finished tile.
-/// `lightmap` is the irradiance of every texel of `scene.layout` (two-pass), or None
-/// (forward-only: plain raytracing, no caustics). The result depends only on the scene, the
-/// lightmap and the seed, never on the thread count.
-pub fn render(scene: &Scene, lightmap: Option<&[Vec3A]>, tile_done: &(dyn Fn() + Sync)) -> Image {
-    render_on(scene, &scene.layout, lightmap, tile_done)
-}
-
-/// `render` with the lightmap's texels laid out by `layout` (an adaptive one), not the scene's.
-pub fn render_on(
+/// `lighting` is the lightmap's irradiance (two-pass), or None (forward-only: plain
+/// raytracing, no caustics). The result depends only on the scene, the lightmap and the seed,
+/// never on the thread count.
+pub fn render(
     scene: &Scene,
-    layout: &Layout,
-    lightmap: Option<&[Vec3A]>,
+    lighting: Option<&Irradiance>,
     tile_done: &(dyn Fn() + Sync),
 ) -> Image {
-    let eye = EyePass {
-        scene,
-        layout,
-        lightmap,
-    };
+    let eye = EyePass { scene, lighting };
     crate::tiles::render(
         scene.settings.width,
         scene.settings.height,
@@ -65,8 +55,7 @@ struct Stratum {
 /// Per-render state of the eye pass.
 struct EyePass<'a> {
     scene: &'a Scene,
-    layout: &'a Layout,
-    lightmap: Option<&'a [Vec3A]>,
+    lighting: Option<&'a Irradiance>,
 }
 
 impl EyePass<'_> {
@@ -125,9 +114,7 @@ impl EyePass<'_> {
         let can_recurse = depth < scene.settings.max_depth;
         let threshold = scene.settings.threshold;
         match scene.materials[sh.info.material as usize] {
-            Material::Emitter { light } => {
-                direct_light::emitted(&scene.lights[light as usize], d, front)
-            }
+            Material::Emitter { light } => scene.lights[light as usize].emitted(d, front),
             Material::Diffuse { albedo } => {
                 albedo
                     * FRAC_1_PI
@@ -194,10 +181,11 @@ impl EyePass<'_> {
     /// than the cell costs less noise and no extra camera rays, only visibility tests.
     #[inline]
     fn caustic(&self, arrival: &Arrival, stratum: Option<&Stratum>, time: f32) -> Vec3A {
-        let Some(e) = self.lightmap else {
+        let Some(lighting) = self.lighting else {
             return Vec3A::ZERO;
         };
-        let (layout, sh, front) = (self.layout, &arrival.sh, arrival.front);
+        let (layout, e) = (lighting.layout(), lighting.texels());
+        let (sh, front) = (&arrival.sh, arrival.front);
         let shape = self.scene.accel.shape(sh);
         let local = sh.info.local;
         let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.local_p, front) else {

@@ -11,11 +11,13 @@ pub mod eye_pass; // Whitted recursion from the camera
 pub mod false_colour; // false-colour maps and labelled colour bars
 pub mod geometry; // ray-shape intersection
 pub mod image_io; // EXR / PNG frames, tone mapping, atomic writes
+pub mod light; // light sources: units, shadow-ray light, emission, aimed photons
 pub mod light_pass; // photons from the lights through specular chains into lightmaps
 pub mod lightmap; // patches, texel sums, the EXR store, merging
 pub mod metrics; // image error metrics (RMSE, relative MSE, mean ratio)
 pub mod optics; // Fresnel, Snell, reflection, Beer-Lambert
 pub mod reference; // unbiased references: light tracer, path tracer
+pub mod render; // every integrator behind one entry point; the two-pass recipe
 pub mod sampling; // deterministic streams, stratified samples, light sampling
 pub mod scatter; // stochastic specular scattering shared by the particle tracers
 pub mod scene; // scene files -> Scene

@@ -7,7 +7,7 @@
 use crate::aov::{self, HitKind};
 use crate::error::{Error, Result};
 use crate::image_io::Image;
-use crate::light_pass::{self, LightPassOptions};
+use crate::light_pass::LightPassOptions;
 use crate::metrics::{Metrics, compare};
 use crate::reference::{light_trace, path_trace};
 use crate::scene::Scene;
@@ -257,16 +257,14 @@ pub fn run(
             seed,
             shard: (0, 1),
         };
-        let (adaptive, lm, _) = light_pass::run_scene(s, &opts, no).map_err(Error::Input)?;
-        let layout = adaptive.as_ref().unwrap_or(&s.layout);
-        let e = lm.irradiance(&layout.areas);
-        let img = crate::eye_pass::render_on(s, layout, Some(&e), no);
+        let r = crate::render::two_pass(s, &opts, &crate::render::Silent)?;
+        let layout = &r.lighting.as_ref().expect("two-pass lighting").layout;
         Ok(measure(
             name,
             photons,
             "photons",
             t.elapsed().as_secs_f64(),
-            &img,
+            &r.image,
             crate::lightmap::adaptive::bytes(layout),
         ))
     };

@@ -9,6 +9,7 @@ use arvo::lightmap::quadtree::Quadtree;
 use arvo::lightmap::{Layout, Lightmap};
 use arvo::scene::Scene;
 use common::scene;
+use std::sync::Arc;
 
 /// A 2 x 2 m floor quad (u along +x from x = -1, v along -z from z = 1) under a point light
 /// 2 m up, with `middle` (shape TOML) between them.
@@ -63,13 +64,9 @@ fn shoot(
     a: Option<Adaptive>,
 ) -> (Layout, Lightmap, light_pass::Ledger) {
     s.light.adaptive = a;
-    let opts = LightPassOptions {
-        photons,
-        seed,
-        shard: (0, 1),
-    };
-    let (layout, lm, ledger) = light_pass::run_scene(s, &opts, &|| {}).unwrap();
-    (layout.unwrap_or_else(|| s.layout.clone()), lm, ledger)
+    let (lighting, ledger) = common::shoot(s, photons, seed, (0, 1));
+    let layout = Arc::try_unwrap(lighting.layout).unwrap_or_else(|l| (*l).clone());
+    (layout, lighting.lightmap, ledger)
 }
 
 fn default_adaptive() -> Adaptive {
@@ -265,7 +262,7 @@ fn the_memory_budget_is_respected() {
         seed: 1,
         shard: (0, 1),
     };
-    let err = light_pass::run_scene(&s, &opts, &|| {}).unwrap_err();
+    let err = light_pass::run(&s, &opts, &|| {}).unwrap_err();
     assert!(err.contains("below the"), "{err}");
 }
 
@@ -283,11 +280,11 @@ fn adaptive_lightmaps_do_not_depend_on_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| light_pass::run_scene(&s, &opts, &|| {}).unwrap())
+        pool.install(|| light_pass::run(&s, &opts, &|| {}).unwrap().0)
     };
-    let ((la, a, _), (lb, b, _)) = (on(1), on(2));
-    let (la, lb) = (la.unwrap(), lb.unwrap());
-    assert_eq!(a, b);
+    let (a, b) = (on(1), on(2));
+    let (la, lb) = (&a.layout, &b.layout);
+    assert_eq!(a.lightmap, b.lightmap);
     assert_eq!(la.areas, lb.areas);
     for (p, q) in la.patches.iter().zip(&lb.patches) {
         assert_eq!(p.tree, q.tree);

@@ -325,7 +325,7 @@ fn a_lightmap_finer_than_the_pixel_is_box_filtered_without_bias_and_with_less_no
     // 1/3 over 16 samples); averaging 2 x 2 points within each sample's film cell halves it.
     let s = fine_texel_quad(-0.5, 0, "");
     let field = quad_lightmap(&s, -0.5, |x, y, _| if (x + y) % 2 == 0 { 2.0 } else { 0.0 });
-    let img = arvo::eye_pass::render(&s, Some(&field), &|| {});
+    let img = common::render_with(&s, field);
     let e: Vec<f64> = img.pixels.iter().map(|p| (p.x * PI) as f64).collect();
     let mean = e.iter().sum::<f64>() / e.len() as f64;
     let rms = (e.iter().map(|v| (v - 1.0).powi(2)).sum::<f64>() / e.len() as f64).sqrt();
@@ -359,7 +359,7 @@ edge_v = [0.0, 2.0, 0.0]
     );
     let render = |hidden: f32| {
         let field = quad_lightmap(&s, -0.5, |_, _, x| if x < 0.0055 { hidden } else { 1.0 });
-        arvo::eye_pass::render(&s, Some(&field), &|| {})
+        common::render_with(&s, field)
     };
     let (dark, bright) = (render(1.0), render(100.0));
     assert!(
@@ -386,7 +386,7 @@ fn averaging_a_lightmap_over_film_cells_keeps_the_box_filter_at_a_surface_edge()
     for seed in 0..seeds {
         let sc = fine_texel_quad(x_e, seed, "");
         let field = quad_lightmap(&sc, x_e, |x, _, _| if x == 0 { 50.0 } else { 1.0 });
-        let img = arvo::eye_pass::render(&sc, Some(&field), &|| {});
+        let img = common::render_with(&sc, field);
         for (i, p) in img.pixels.iter().enumerate() {
             mean[i % 32] += (p.x * PI) as f64 / (32 * seeds) as f64;
         }

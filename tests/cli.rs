@@ -3,16 +3,9 @@
 
 mod common;
 
-use common::temp_dir;
+use common::{arvo, temp_dir};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn arvo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_arvo"))
-        .args(args)
-        .output()
-        .expect("run arvo")
-}
+use std::process::Output;
 
 fn scenes() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")

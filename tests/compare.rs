@@ -2,16 +2,9 @@
 
 mod common;
 
-use common::temp_dir;
+use common::{arvo, temp_dir};
 use std::path::Path;
 use std::process::Command;
-
-fn arvo(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_arvo"))
-        .args(args)
-        .output()
-        .expect("run arvo")
-}
 
 fn scene() -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -2,21 +2,14 @@
 
 mod common;
 
-use arvo::light_pass::{self, Ledger, LightPassOptions};
+use arvo::light_pass::{self, Ledger};
 use arvo::lightmap::{self, Lightmap, Mapping};
 use arvo::scene::Scene;
 use common::scene;
 
 fn shoot(s: &Scene, photons: u64, seed: u64, shard: (u64, u64)) -> (Lightmap, Ledger) {
-    light_pass::run(
-        s,
-        &LightPassOptions {
-            photons,
-            seed,
-            shard,
-        },
-        &|| {},
-    )
+    let (lighting, ledger) = common::shoot(s, photons, seed, shard);
+    (lighting.lightmap, ledger)
 }
 
 /// The grid patch of the first shape, with its (w, h).
@@ -375,8 +368,8 @@ fn stored_and_reloaded_lightmap_renders_a_bit_identical_image() {
     assert_eq!(header.texel_size, s.layout.texel_size);
     let e1 = lm.irradiance(&s.layout.areas);
     let e2 = back.irradiance(&s.layout.areas);
-    let a = arvo::eye_pass::render(&s, Some(&e1), &|| {});
-    let b = arvo::eye_pass::render(&s, Some(&e2), &|| {});
+    let a = common::render_with(&s, e1);
+    let b = common::render_with(&s, e2);
     assert!(
         a.pixels
             .iter()
@@ -398,7 +391,7 @@ fn two_pass_fills_the_shadow_of_a_pass_through_sphere_with_the_direct_light() {
     let with = scene(PASS_THROUGH);
     let (lm, _) = shoot(&with, 1 << 21, 12, (0, 1));
     let e = lm.irradiance(&with.layout.areas);
-    let a = arvo::eye_pass::render(&with, Some(&e), &|| {});
+    let a = common::render_with(&with, e.clone());
     let without = scene(&PASS_THROUGH.replace(
         "material = \"air_glass\"\ncenter = [0.0, 1.0, 0.0]\nradius = 0.5",
         "material = \"floor\"\ncenter = [0.0, -5.0, 0.0]\nradius = 0.1",

@@ -64,25 +64,9 @@ fn a_zero_length_shutter_gives_the_static_image() {
         scene(&strip(0.2, 0.8, 0.0).replace("motion = { translate = [0.8, 0.0, 0.0] }\n", ""));
     assert_eq!(render(&moving_closed), render(&still));
     // and the two-pass lightmap of a static scene does not change either
-    let (a, _) = arvo::light_pass::run(
-        &moving_closed,
-        &arvo::light_pass::LightPassOptions {
-            photons: 10_000,
-            seed: 1,
-            shard: (0, 1),
-        },
-        &|| {},
-    );
-    let (b, _) = arvo::light_pass::run(
-        &still,
-        &arvo::light_pass::LightPassOptions {
-            photons: 10_000,
-            seed: 1,
-            shard: (0, 1),
-        },
-        &|| {},
-    );
-    assert_eq!(a.quanta, b.quanta);
+    let (a, _) = common::shoot(&moving_closed, 10_000, 1, (0, 1));
+    let (b, _) = common::shoot(&still, 10_000, 1, (0, 1));
+    assert_eq!(a.lightmap.quanta, b.lightmap.quanta);
 }
 
 #[test]
@@ -90,15 +74,8 @@ fn moving_glass_smears_its_caustic_over_the_shutter() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/motion_ball.toml");
     let s = arvo::scene::load(&path).unwrap();
     assert!(s.motion_blur);
-    let (lm, ledger) = arvo::light_pass::run(
-        &s,
-        &arvo::light_pass::LightPassOptions {
-            photons: 400_000,
-            seed: 2,
-            shard: (0, 1),
-        },
-        &|| {},
-    );
+    let (lighting, ledger) = common::shoot(&s, 400_000, 2, (0, 1));
+    let lm = lighting.lightmap;
     assert_eq!(ledger.totals().0, ledger.totals().1);
     // the floor texels the caustic reaches span the ball's 1.2 m of travel, not its 0.8 m width
     let floor = &s.layout.patches[0];

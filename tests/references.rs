@@ -4,7 +4,7 @@
 mod common;
 
 use arvo::image_io::Image;
-use arvo::light_pass::{self, LightPassOptions};
+use arvo::light_pass::LightPassOptions;
 use arvo::metrics::{Metrics, compare};
 use arvo::reference::{light_trace, path_trace};
 use arvo::scene::Scene;
@@ -12,19 +12,15 @@ use common::scene;
 use std::time::{Duration, Instant};
 
 fn two_pass(s: &Scene, photons: u64, seed: u64) -> Image {
-    let (lm, ledger) = light_pass::run(
-        s,
-        &LightPassOptions {
-            photons,
-            seed,
-            shard: (0, 1),
-        },
-        &|| {},
-    );
-    let (inflow, outflow) = ledger.totals();
+    let opts = LightPassOptions {
+        photons,
+        seed,
+        shard: (0, 1),
+    };
+    let r = arvo::render::two_pass(s, &opts, &arvo::render::Silent).unwrap();
+    let (inflow, outflow) = r.light_pass.expect("a light pass ran").ledger.totals();
     assert_eq!(inflow, outflow, "energy balance");
-    let e = lm.irradiance(&s.layout.areas);
-    arvo::eye_pass::render(s, Some(&e), &|| {})
+    r.image
 }
 
 fn diffuse_mask(s: &Scene) -> Vec<bool> {

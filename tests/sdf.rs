@@ -108,18 +108,7 @@ fn sdf_glass_ball_renders_and_casts_the_analytic_balls_caustic() {
         m.relmse < 1e-3 && (m.mean_ratio - 1.0).abs() < 1e-3,
         "{m:?}"
     );
-    let shoot = |s: &arvo::scene::Scene| {
-        arvo::light_pass::run(
-            s,
-            &arvo::light_pass::LightPassOptions {
-                photons: 1_000_000,
-                seed: 3,
-                shard: (0, 1),
-            },
-            &|| {},
-        )
-        .0
-    };
+    let shoot = |s: &arvo::scene::Scene| common::shoot(s, 1_000_000, 3, (0, 1)).0.lightmap;
     let (la, lb) = (shoot(&a), shoot(&b));
     let (ea, eb) = (
         la.irradiance(&a.layout.areas),
@@ -310,15 +299,7 @@ position = [0.0, 2.0, 0.0]
 intensity = [3.0, 3.0, 3.0]
 "#;
     let s = scene(text);
-    let (lm, _) = arvo::light_pass::run(
-        &s,
-        &arvo::light_pass::LightPassOptions {
-            photons: 1 << 20,
-            seed: 6,
-            shard: (0, 1),
-        },
-        &|| {},
-    );
+    let lm = common::shoot(&s, 1 << 20, 6, (0, 1)).0.lightmap;
     let e = lm.irradiance(&s.layout.areas);
     // the +y chart (face 2) spans z (u) and x (v) over the (padded) bounds, about [-1, 1]
     let p = &s.layout.patches[2];

@@ -120,29 +120,13 @@ fn white_light_through_non_dispersive_glass_stays_white() {
     let far_prism = "[[shapes]]\ntype = \"sphere\"\nmaterial = \"flint\"\ncenter = [30.0, 0.5, -30.0]\nradius = 0.1";
     let spectral = scene(&ball(far_prism));
     assert!(spectral.spectral);
-    let (lm, _) = arvo::light_pass::run(
-        &spectral,
-        &arvo::light_pass::LightPassOptions {
-            photons: 1_000_000,
-            seed: 1,
-            shard: (0, 1),
-        },
-        &|| {},
-    );
-    let e = lm.irradiance(&spectral.layout.areas);
-    let img = arvo::eye_pass::render(&spectral, Some(&e), &|| {});
+    let (lighting, _) = common::shoot(&spectral, 1_000_000, 1, (0, 1));
+    let e = lighting.lightmap.irradiance(&spectral.layout.areas);
+    let img = arvo::eye_pass::render(&spectral, Some(&lighting.irradiance()), &|| {});
     let rgb = scene(&ball(""));
     assert!(!rgb.spectral);
-    let (lm2, _) = arvo::light_pass::run(
-        &rgb,
-        &arvo::light_pass::LightPassOptions {
-            photons: 1_000_000,
-            seed: 1,
-            shard: (0, 1),
-        },
-        &|| {},
-    );
-    let reference = arvo::eye_pass::render(&rgb, Some(&lm2.irradiance(&rgb.layout.areas)), &|| {});
+    let (lighting2, _) = common::shoot(&rgb, 1_000_000, 1, (0, 1));
+    let reference = arvo::eye_pass::render(&rgb, Some(&lighting2.irradiance()), &|| {});
     // no colour fringes: over the image, and over the caustic's texels, channels agree
     let mean = img.pixels.iter().sum::<Vec3A>() / img.pixels.len() as f32;
     assert!(

@@ -13,18 +13,14 @@
 //! must expect 1/target^2 photons) nor more than `FINER` levels under the fixed texel size.
 
 use super::Layout;
-use super::inspect::TEXEL_BYTES;
 use super::quadtree::{Cell, Quadtree};
+use super::{FINER, NODE_BYTES, TEXEL_BYTES};
 use std::collections::{BinaryHeap, HashMap, HashSet};
 
-/// Levels the refinement may go below the scene's fixed texel size.
-pub const FINER: u32 = 3;
 /// Standard deviations above uniform noise a cell's spread must reach to be split.
 const SIGNIFICANCE: f64 = 2.0;
 /// Fewest pilot photons in a cell for its spread to be judged.
 const MIN_PILOT: u64 = 4;
-/// Bytes a quadtree node takes.
-pub const NODE_BYTES: usize = 4;
 
 /// How far refinement goes.
 #[derive(Clone, Copy, Debug, PartialEq)]

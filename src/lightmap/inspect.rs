@@ -1,15 +1,12 @@
 //! What `arvo inspect` shows of a stored lightmap: a summary row per patch, and false-colour
 //! PNGs (one per patch and an atlas with a colour scale).
 
-use super::Lightmap;
-use super::store::StoredPatch;
+use super::store::{Header, StoredPatch};
+use super::{Lightmap, NODE_BYTES, TEXEL_BYTES};
 use crate::error::{Error, Result};
 use crate::false_colour::{log_colour, with_colour_bar};
 use serde::Serialize;
 use std::path::Path;
-
-/// Bytes a texel takes in memory: quanta (3 x u64), count (u32), area (f32), irradiance (3 x f32).
-pub const TEXEL_BYTES: usize = 3 * 8 + 4 + 4 + 3 * 4;
 
 /// One patch's numbers.
 #[derive(Clone, Debug, Serialize)]
@@ -79,13 +76,67 @@ pub fn summarize(lightmap: &Lightmap, patches: &[StoredPatch]) -> Vec<PatchSumma
                     .fold(0.0, f32::max),
                 relative_noise: (wsum > 0.0).then(|| noise / wsum),
                 bytes: p.irradiance.len() * TEXEL_BYTES
-                    + p.meta
-                        .tree
-                        .as_ref()
-                        .map_or(0, |t| t.nodes() * super::adaptive::NODE_BYTES),
+                    + p.meta.tree.as_ref().map_or(0, |t| t.nodes() * NODE_BYTES),
             }
         })
         .collect()
+}
+
+/// The table `arvo inspect` prints: a line naming the file, then a row per patch.
+pub fn table(file: &Path, lightmap: &Lightmap, header: &Header, rows: &[PatchSummary]) -> String {
+    let mut lines = vec![
+        format!(
+            "{}: scene {:016x}, {} photons, texel size {} m, arvo {}",
+            file.display(),
+            lightmap.scene_hash,
+            lightmap.photons,
+            header.texel_size,
+            header.version
+        ),
+        format!(
+            "{:>5}  {:<34} {:>11} {:>10} {:>12} {:>12} {:>8} {:>10}",
+            "patch", "surface", "texels", "photons", "flux W", "peak W/m2", "noise", "memory"
+        ),
+    ];
+    for r in rows {
+        let noise = r
+            .relative_noise
+            .map_or("-".into(), |n| format!("{:.1}%", 100.0 * n));
+        lines.push(format!(
+            "{:>5}  {:<34} {:>11} {:>10} {:>12.4e} {:>12.4e} {:>8} {:>9.1}K",
+            r.patch,
+            r.surface,
+            if r.adaptive {
+                format!("{} adapt.", r.texels)
+            } else {
+                format!("{}x{}", r.width, r.height)
+            },
+            r.photons,
+            r.flux.iter().sum::<f64>() / 3.0,
+            r.peak_irradiance,
+            noise,
+            r.bytes as f64 / 1024.0
+        ));
+    }
+    lines.join("\n")
+}
+
+/// The document `arvo inspect --json` prints.
+pub fn json(
+    file: &Path,
+    lightmap: &Lightmap,
+    header: &Header,
+    rows: &[PatchSummary],
+) -> serde_json::Value {
+    serde_json::json!({
+        "file": file.display().to_string(),
+        "arvo_version": header.version,
+        "scene_hash": format!("{:016x}", lightmap.scene_hash),
+        "photons": lightmap.photons,
+        "photon_batches": lightmap.batches,
+        "texel_size": header.texel_size,
+        "patches": rows,
+    })
 }
 
 /// Decades of irradiance below the peak that the false colours span.

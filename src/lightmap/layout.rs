@@ -4,19 +4,14 @@
 //! sub-triangles. Every surface has a front and a back set of patches (the back after the
 //! front), so light on one side never shows on the other.
 
-use super::adaptive::FINER;
 use super::quadtree::Quadtree;
-use crate::accel::PrimInfo;
+use super::{FINER, MAX_GRID_SIDE};
+use crate::accel::{NO_PATCH, PrimInfo};
 use crate::geometry::{Quad, Shape};
 use crate::sampling::to_frame;
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
 
-/// `PrimInfo::patch` of a primitive that receives no lightmap (specular, emitter).
-pub const NO_PATCH: u32 = u32::MAX;
-
-/// Largest number of texels along one side of a grid patch.
-pub const MAX_GRID_SIDE: u32 = 2048;
 /// Largest subdivision of one mesh triangle (n: n^2 sub-triangles).
 pub const MAX_TRIANGLE_SPLIT: u32 = 16;
 

@@ -3,15 +3,72 @@
 //! the irradiance E = flux / (photons x texel area) the eye pass reads.
 
 pub mod adaptive;
+mod files;
 pub mod inspect;
 mod layout;
 pub mod quadtree;
 mod store;
 
-pub use layout::{Layout, Mapping, NO_PATCH, Patch, padded_size};
+pub use files::{merge_files, read_for};
+pub use layout::{Layout, Mapping, Patch, padded_size};
 pub use store::{Header, PatchMeta, StoredPatch, read, write, write_patches};
 
 use glam::Vec3A;
+use std::sync::Arc;
+
+/// Largest number of texels along one side of a grid patch (and of a quadtree's roots).
+pub const MAX_GRID_SIDE: u32 = 2048;
+/// Levels adaptive texels may go below the scene's fixed texel size.
+pub const FINER: u32 = 3;
+/// Bytes a texel takes in memory: quanta (3 x u64), count (u32), area (f32), irradiance (3 x f32).
+pub const TEXEL_BYTES: usize = 3 * 8 + 4 + 4 + 3 * 4;
+/// Bytes a quadtree node takes.
+pub const NODE_BYTES: usize = 4;
+
+/// A light pass's result: the layout of its texels and the flux they hold, which belong
+/// together (fixed or adaptive texels, fresh from the light pass or read from a file).
+#[derive(Clone, Debug)]
+pub struct Lighting {
+    /// Where the texels lie (shared with the scene's when the texels are the scene's own).
+    pub layout: Arc<Layout>,
+    /// The flux sums on `layout`'s texels.
+    pub lightmap: Lightmap,
+}
+
+impl Lighting {
+    /// The irradiance the eye pass reads.
+    pub fn irradiance(&self) -> Irradiance {
+        Irradiance::new(
+            self.layout.clone(),
+            self.lightmap.irradiance(&self.layout.areas),
+        )
+    }
+}
+
+/// Irradiance (W/m^2) of every texel of one layout: what the eye pass reads at diffuse hits.
+#[derive(Clone, Debug)]
+pub struct Irradiance {
+    layout: Arc<Layout>,
+    texels: Vec<Vec3A>,
+}
+
+impl Irradiance {
+    /// `texels[i]` is the irradiance of `layout`'s texel `i`; panics if the counts differ.
+    pub fn new(layout: Arc<Layout>, texels: Vec<Vec3A>) -> Self {
+        assert_eq!(layout.texels(), texels.len(), "one value per texel");
+        Irradiance { layout, texels }
+    }
+
+    /// The texels' layout.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    /// One value per texel.
+    pub fn texels(&self) -> &[Vec3A] {
+        &self.texels
+    }
+}
 
 /// One lightmap: the flux sums of every texel of a scene's layout.
 #[derive(Clone, Debug, PartialEq)]

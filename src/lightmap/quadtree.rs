@@ -279,7 +279,7 @@ impl Quadtree {
 }
 
 /// Most root cells along a side of a tree (a fixed grid's largest side).
-pub const MAX_ROOTS: u32 = super::layout::MAX_GRID_SIDE;
+pub const MAX_ROOTS: u32 = super::MAX_GRID_SIDE;
 
 #[cfg(test)]
 mod tests {

@@ -4,9 +4,9 @@
 use super::{MAX_BOUNCES, ROULETTE_AFTER};
 use crate::geometry::{Sphere, offset_origin};
 use crate::image_io::Image;
-use crate::sampling::{cosine_hemisphere, stream, to_frame, uniform_sphere};
+use crate::sampling::{cosine_hemisphere, stream};
 use crate::scatter::{Transport, specular};
-use crate::scene::{Light, Material, Scene};
+use crate::scene::{Material, Scene};
 use glam::Vec3A;
 use obvhs::ray::Ray;
 use rand::{RngExt, rngs::SmallRng};
@@ -17,7 +17,7 @@ use std::f32::consts::PI;
 const BATCH: u64 = 1 << 12;
 /// The photon budget is split into this many chunks whatever the thread count; each chunk
 /// splats into its own image and the chunks are summed in order, so results are deterministic.
-const CHUNKS: u64 = 32;
+pub const CHUNKS: u64 = 32;
 /// Chunks traced at once (each holds an image).
 const CHUNKS_AT_ONCE: u64 = 4;
 const SALT: u64 = 0x6c74_7261_6365_7221;
@@ -57,7 +57,7 @@ pub fn light_trace(
     let power: Vec<f32> = scene
         .lights
         .iter()
-        .map(|l| emitted_power(l, &world).max_element())
+        .map(|l| l.power(&world).max_element())
         .collect();
     let total: f32 = power.iter().sum();
     let tracer = LightTracer {
@@ -101,21 +101,6 @@ pub fn light_trace(
     image
 }
 
-/// Total power (W) a light emits (directional: through the scene's bounding disc).
-fn emitted_power(light: &Light, world: &Sphere) -> Vec3A {
-    match *light {
-        Light::Point { intensity, .. } => intensity * 4.0 * PI,
-        Light::Spot {
-            intensity, cutoff, ..
-        } => intensity * (2.0 * PI * (1.0 - cutoff.cos())),
-        Light::Directional { irradiance, .. } => irradiance * PI * world.radius * world.radius,
-        Light::Sphere { sphere, radiance } => {
-            radiance * PI * 4.0 * PI * sphere.radius * sphere.radius
-        }
-        Light::Quad { quad, radiance } => radiance * PI * quad.area(),
-    }
-}
-
 struct LightTracer<'a> {
     scene: &'a Scene,
     world: Sphere,
@@ -134,66 +119,7 @@ impl LightTracer<'_> {
             pick < 0.0
         })?;
         let prob = self.power[i] / self.total;
-        let u2 = |rng: &mut SmallRng| (rng.random::<f32>(), rng.random::<f32>());
-        let (ray, flux) = match self.scene.lights[i] {
-            Light::Point {
-                position,
-                intensity,
-            } => (
-                Ray::new_inf(position, uniform_sphere(u2(rng))),
-                intensity * 4.0 * PI,
-            ),
-            Light::Spot {
-                position,
-                axis,
-                intensity,
-                cutoff,
-                beam,
-            } => {
-                let omc = 1.0 - cutoff.cos();
-                let cos = 1.0 - rng.random::<f32>() * omc;
-                let sin = (1.0 - cos * cos).max(0.0).sqrt();
-                let phi = 2.0 * PI * rng.random::<f32>();
-                let d =
-                    to_frame(axis, Vec3A::new(sin * phi.cos(), sin * phi.sin(), cos)).normalize();
-                (
-                    Ray::new_inf(position, d),
-                    intensity * Light::spot_falloff(axis, cutoff, beam, d) * 2.0 * PI * omc,
-                )
-            }
-            Light::Directional {
-                direction,
-                irradiance,
-            } => {
-                let r = self.world.radius * rng.random::<f32>().sqrt();
-                let phi = 2.0 * PI * rng.random::<f32>();
-                let x = self.world.center
-                    + to_frame(direction, Vec3A::new(r * phi.cos(), r * phi.sin(), 0.0))
-                    - direction * self.world.radius;
-                (
-                    Ray::new_inf(x, direction),
-                    irradiance * PI * self.world.radius * self.world.radius,
-                )
-            }
-            Light::Sphere { sphere, radiance } => {
-                let n = uniform_sphere(u2(rng));
-                let y = sphere.center + n * sphere.radius;
-                (
-                    Ray::new_inf(offset_origin(y, n), cosine_hemisphere(n, u2(rng))),
-                    radiance * PI * 4.0 * PI * sphere.radius * sphere.radius,
-                )
-            }
-            Light::Quad { quad, radiance } => {
-                let y = quad.origin
-                    + quad.edge_u * rng.random::<f32>()
-                    + quad.edge_v * rng.random::<f32>();
-                let n = quad.normal();
-                (
-                    Ray::new_inf(offset_origin(y, n), cosine_hemisphere(n, u2(rng))),
-                    radiance * PI * quad.area(),
-                )
-            }
-        };
+        let (ray, flux) = self.scene.lights[i].emit(&self.world, rng);
         Some((ray, flux / prob))
     }
 

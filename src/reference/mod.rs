@@ -12,7 +12,7 @@
 mod light_tracer;
 mod path_tracer;
 
-pub use light_tracer::light_trace;
+pub use light_tracer::{CHUNKS as LIGHT_TRACE_CHUNKS, light_trace};
 pub use path_tracer::path_trace;
 
 /// Most bounces of a reference path (Russian roulette ends most much earlier).

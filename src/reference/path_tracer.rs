@@ -54,7 +54,7 @@ fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler, smp: PathSa
         let dir = match *material {
             Material::Emitter { light } => {
                 if after_specular {
-                    l += beta * direct_light::emitted(&scene.lights[light as usize], d, front);
+                    l += beta * scene.lights[light as usize].emitted(d, front);
                 }
                 break;
             }

@@ -298,7 +298,7 @@ impl<'a> Builder<'a> {
             warnings: self.warnings,
             light,
             targets,
-            layout,
+            layout: std::sync::Arc::new(layout),
             hash,
             spectral,
             motion_blur,

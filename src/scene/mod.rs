@@ -4,22 +4,24 @@
 mod build;
 mod camera;
 pub mod file;
-mod light;
 mod material;
 mod mesh;
+mod overrides;
 mod settings;
 
-pub use build::{load, load_with, parse, parse_with};
+pub use crate::light::Light;
+pub use build::{load, parse, parse_with};
 pub use camera::Camera;
 pub use file::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET};
-pub use light::Light;
 pub use material::Material;
 pub use mesh::{Mesh, load_obj, placement};
+pub use overrides::{Overrides, load_with};
 pub use settings::{LightSettings, RenderSettings};
 
 use crate::accel::Accel;
 use crate::geometry::Sphere;
 use crate::lightmap::Layout;
+use std::sync::Arc;
 
 /// Everything a pass needs to know about a scene.
 pub struct Scene {
@@ -40,7 +42,7 @@ pub struct Scene {
     /// Bounding spheres of the specular objects: where the light pass aims its photons.
     pub targets: Vec<Sphere>,
     /// The patches of every diffuse surface.
-    pub layout: Layout,
+    pub layout: Arc<Layout>,
     /// Hash of geometry, materials, lights and lightmap layout: what a lightmap depends on.
     pub hash: u64,
     /// True when some shape's material disperses: then every path carries a sampled

@@ -22,3 +22,33 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// Runs the `arvo` binary with `args`.
+pub fn arvo(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_arvo"))
+        .args(args)
+        .output()
+        .expect("run arvo")
+}
+
+/// The light pass of `photons` photons from `seed` (shard `shard`), as the scene asks (fixed or
+/// adaptive texels): the lighting and where the flux went.
+pub fn shoot(
+    s: &Scene,
+    photons: u64,
+    seed: u64,
+    shard: (u64, u64),
+) -> (arvo::lightmap::Lighting, arvo::light_pass::Ledger) {
+    let opts = arvo::light_pass::LightPassOptions {
+        photons,
+        seed,
+        shard,
+    };
+    arvo::light_pass::run(s, &opts, &|| {}).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The eye pass on `field`, one irradiance per texel of the scene's own layout.
+pub fn render_with(s: &Scene, field: Vec<glam::Vec3A>) -> Image {
+    let e = arvo::lightmap::Irradiance::new(s.layout.clone(), field);
+    arvo::eye_pass::render(s, Some(&e), &|| {})
+}

@@ -1,4 +1,11 @@
-//! Light sources, in the units of DESIGN.md.
+//! Light sources, in the units of `docs/DESIGN.md`, and everything each kind does: the light
+//! it sends to a point (shadow rays, `incident`), photons in every direction with its power (the
+//! light tracer, `emission`) and photons aimed at the specular objects (the light pass, `aimed`).
+//! A new kind of light is added here and nowhere else.
+
+mod aimed;
+mod emission;
+mod incident;
 
 use crate::geometry::{Quad, Sphere};
 use glam::Vec3A;
@@ -62,5 +69,16 @@ impl Light {
             return 1.0;
         }
         ((cutoff - cos.clamp(-1.0, 1.0).acos()) / (cutoff - beam)).clamp(0.0, 1.0)
+    }
+
+    /// Radiance an area light's surface sends along `d` toward the viewer (`front`: the ray hit
+    /// the outside); point-like lights have no surface.
+    #[inline]
+    pub fn emitted(&self, d: Vec3A, front: bool) -> Vec3A {
+        match self {
+            Light::Sphere { radiance, .. } if front => *radiance,
+            Light::Quad { quad, radiance } if d.dot(quad.normal()) < 0.0 => *radiance,
+            _ => Vec3A::ZERO,
+        }
     }
 }

@@ -1,0 +1,276 @@
+//! The command line's arguments: one struct per command, and the flag groups they share.
+
+use arvo::scene::Overrides;
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(version, about, long_about = None)]
+pub struct Cli {
+    // the command (a comment, not a doc comment: clap would show it)
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Render a scene to an image (.exr: linear radiance; .png: tone-mapped sRGB). Runs the light
+    /// pass, then the eye pass, unless --forward-only or --lightmaps says otherwise.
+    Render(RenderArgs),
+    /// Run the light pass alone and store the lightmaps (a multi-layer EXR, one layer per patch).
+    Light(LightArgs),
+    /// Print a table of a lightmap file's patches; optionally write false-colour PNGs.
+    Inspect(InspectArgs),
+    /// Add lightmaps of the same scene shot with different seeds or shards into one.
+    Merge(MergeArgs),
+    /// Compare image A with reference B (EXR): prints {rmse, relmse, mean_ratio, pixels} as JSON.
+    Diff(DiffArgs),
+    /// Render forward-only, two-pass and a reference; write the images, difference heat maps,
+    /// metrics.json and a self-contained index.html with a wipe slider.
+    Compare(CompareArgs),
+    /// Time every method at growing budgets against a high-budget reference: sweep.csv,
+    /// sweep.json and log-log charts of error against time.
+    Sweep(SweepArgs),
+}
+
+#[derive(Args)]
+pub struct Common {
+    /// Worker threads (0: one per core). Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Print nothing but errors (no progress bar, no summary).
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Adaptive lightmap flags (they override `[lightmap]` adaptive, budget_mb, noise_target).
+#[derive(Args)]
+pub struct AdaptiveArgs {
+    /// Adaptive lightmaps: a pilot (a quarter more photons) decides a quadtree of texels per
+    /// patch, fine where caustics are sharp, coarse where light is smooth or absent.
+    #[arg(long)]
+    pub adaptive: bool,
+    /// Most megabytes adaptive lightmaps may take (implies --adaptive; default 64).
+    #[arg(long, value_name = "MB")]
+    pub lightmap_budget: Option<f64>,
+    /// Relative noise an adaptive texel may keep: no texel is split below 1/target^2 expected
+    /// photons (implies --adaptive; default 1: the split rule alone decides).
+    #[arg(long, value_name = "FRACTION")]
+    pub noise_target: Option<f64>,
+    /// Fixed texels (lightmap.texel_size) even where the scene asks for adaptive ones.
+    #[arg(long, conflicts_with_all = ["adaptive", "lightmap_budget", "noise_target"])]
+    pub fixed_texels: bool,
+}
+
+impl AdaptiveArgs {
+    /// These flags as overrides of the scene's `[lightmap]` settings.
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            adaptive: self.adaptive,
+            lightmap_budget: self.lightmap_budget,
+            noise_target: self.noise_target,
+            fixed_texels: self.fixed_texels,
+            ..Overrides::default()
+        }
+    }
+}
+
+#[derive(Args)]
+pub struct RenderArgs {
+    /// Scene file (TOML; the format is described in scenes/README.md).
+    pub scene: PathBuf,
+    /// Output image; the extension picks the format: .exr (linear f32 radiance) or .png
+    /// (radiance times 2^exposure, sRGB-encoded, clamped).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Samples per pixel (overrides render.spp).
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Image width in pixels (overrides render.width; alone, keeps the scene's aspect ratio).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels (overrides render.height; alone, keeps the scene's aspect ratio).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Random seed of both passes (overrides render.seed). The image depends only on scene
+    /// and seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// PNG exposure in stops (overrides render.exposure; ignored for .exr).
+    #[arg(long, allow_negative_numbers = true)]
+    pub exposure: Option<f32>,
+    /// Photons for the light pass (overrides lightmap.photons).
+    #[arg(long)]
+    pub photons: Option<u64>,
+    /// Use this stored lightmap (from `arvo light` or `arvo merge`) instead of running the
+    /// light pass. Refused if it was made for a different scene, unless --force.
+    #[arg(long, conflicts_with_all = ["forward_only", "photons"])]
+    pub lightmaps: Option<PathBuf>,
+    /// Use --lightmaps even if its scene hash differs from this scene's (its layout must
+    /// still fit).
+    #[arg(long, requires = "lightmaps")]
+    pub force: bool,
+    /// Plain raytracing: no light pass, no lightmaps, so light reaching diffuse surfaces
+    /// through glass or mirrors (caustics) is missing.
+    #[arg(long)]
+    pub forward_only: bool,
+    /// Integrator: twopass (light pass + Whitted eye pass, the default), lighttrace (unbiased
+    /// light tracing, budget --photons; shows only diffuse surfaces seen directly, caustics
+    /// included) or pathtrace (unbiased path tracing with next-event estimation, budget --spp;
+    /// never finds point or directional lights' caustics).
+    #[arg(long, value_enum, default_value_t = IntegratorArg::Twopass)]
+    pub integrator: IntegratorArg,
+    /// Light tracing only: connect photons to the camera from at most this many diffuse
+    /// vertices (default: all; 1 keeps exactly the paths two-pass models, L S* D E).
+    #[arg(long, default_value_t = u32::MAX, hide_default_value = true)]
+    pub diffuse_depth: u32,
+    /// Also write per-pixel buffers of the primary hits here: hit kind masks (diffuse,
+    /// specular, none), object id, albedo, normal and depth.
+    #[arg(long, value_name = "DIR")]
+    pub aov: Option<PathBuf>,
+    #[command(flatten)]
+    pub adaptive: AdaptiveArgs,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// The rendering methods, as --integrator names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum IntegratorArg {
+    /// Light pass into lightmaps, then the eye pass.
+    Twopass,
+    /// Light tracing (reference): photons from the lights connected to the camera.
+    Lighttrace,
+    /// Path tracing (reference) with next-event estimation.
+    Pathtrace,
+}
+
+#[derive(Args)]
+pub struct LightArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Lightmap file to write (.exr).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Photons in the whole run, over all shards (overrides lightmap.photons).
+    #[arg(long)]
+    pub photons: Option<u64>,
+    /// Seed of the photon streams (overrides render.seed). Lightmaps of different seeds merge.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Shoot only shard I of N (I from 0): a disjoint range of the run's photon batches, for
+    /// spreading one run over processes or machines; `arvo merge` joins the shards.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<(u64, u64)>,
+    #[command(flatten)]
+    pub adaptive: AdaptiveArgs,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+#[derive(Args)]
+pub struct InspectArgs {
+    /// Lightmap file (.exr from `arvo light` or `arvo merge`).
+    pub lightmap: PathBuf,
+    /// Also write a false-colour PNG per patch and an atlas.png with a colour scale here.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print the table as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args)]
+pub struct MergeArgs {
+    /// Lightmap files of the same scene (different seeds or shards).
+    #[arg(required = true, num_args = 2..)]
+    pub inputs: Vec<PathBuf>,
+    /// Merged lightmap file to write.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Print nothing but errors.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+#[derive(Args)]
+pub struct DiffArgs {
+    /// The image to judge (.exr).
+    pub a: PathBuf,
+    /// The reference (.exr).
+    pub b: PathBuf,
+    /// Compare only where this PNG is white (e.g. mask_diffuse.png from render --aov).
+    #[arg(long)]
+    pub mask: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct CompareArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Directory for the images, heat maps, metrics.json and index.html.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Reference image (.exr of the same size); default: light tracing with --reference-photons.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// Photons of the light-tracing reference (default: 2000 per pixel).
+    #[arg(long)]
+    pub reference_photons: Option<u64>,
+    /// Image width (overrides render.width; alone keeps the aspect ratio).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Photons of the two-pass render (overrides lightmap.photons).
+    #[arg(long)]
+    pub photons: Option<u64>,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+#[derive(Args)]
+pub struct SweepArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Directory for sweep.csv, sweep.json, chart.svg/png and chart_caustic.svg/png.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Stop raising a method's budget once its next run would take longer than this.
+    #[arg(long, default_value_t = 30.0)]
+    pub max_seconds: f64,
+    /// Only the two-pass curves (fixed texel sizes and adaptive): no forward-only, light
+    /// tracing or path tracing, so no times to error.
+    #[arg(long)]
+    pub two_pass_only: bool,
+    /// Budget and noise target of the adaptive curve (--adaptive is implied).
+    #[command(flatten)]
+    pub adaptive: AdaptiveArgs,
+    /// Image width (overrides render.width; alone keeps the aspect ratio).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// The truth (.exr of the same size, e.g. a sweep's truth.exr); default: light tracing
+    /// with --reference-photons.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
+    /// The model reference (.exr of the same size, e.g. a sweep's model.exr); default: light
+    /// tracing with --reference-photons from the first diffuse vertex only.
+    #[arg(long)]
+    pub model_reference: Option<PathBuf>,
+    /// Photons of the light-tracing reference (default: 2000 per pixel).
+    #[arg(long)]
+    pub reference_photons: Option<u64>,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// Parses `I/N` (0 <= I < N) for `--shard`.
+pub fn parse_shard(s: &str) -> std::result::Result<(u64, u64), String> {
+    let (i, n) = s.split_once('/').ok_or("expected I/N, e.g. 0/4")?;
+    let (i, n): (u64, u64) = (
+        i.trim().parse().map_err(|e| format!("I: {e}"))?,
+        n.trim().parse().map_err(|e| format!("N: {e}"))?,
+    );
+    if n == 0 || i >= n {
+        return Err(format!("expected 0 <= I < N, got {i}/{n}"));
+    }
+    Ok((i, n))
+}

@@ -1,0 +1,123 @@
+//! `arvo render`: a scene to an image, with any integrator.
+
+use crate::args::{IntegratorArg, RenderArgs};
+use crate::progress::Bars;
+use crate::{check_output_dir, load_scene, thread_pool};
+use arvo::lightmap::{self, Lighting};
+use arvo::render::{Integrator, LightPassReport, Lightmaps};
+use arvo::scene::{Overrides, Scene};
+use arvo::{Error, Result, image_io};
+use std::time::Instant;
+
+/// The scene overrides `render`'s flags ask for.
+fn overrides(args: &RenderArgs) -> Overrides {
+    Overrides {
+        width: args.width,
+        height: args.height,
+        spp: args.spp,
+        seed: args.seed,
+        exposure: args.exposure,
+        photons: args.photons,
+        ..args.adaptive.overrides()
+    }
+}
+
+/// `arvo render`: the image (and AOVs) of a scene.
+pub fn run(args: &RenderArgs) -> Result<()> {
+    image_io::Format::from_path(&args.output)?;
+    check_output_dir(&args.output)?;
+    let quiet = args.common.quiet;
+    let scene = load_scene(&args.scene, &overrides(args), quiet)?;
+    if args.integrator != IntegratorArg::Twopass && (args.forward_only || args.lightmaps.is_some())
+    {
+        return Err(Error::Input(
+            "--forward-only and --lightmaps apply to --integrator twopass only".into(),
+        ));
+    }
+    let pool = thread_pool(args.common.threads)?;
+    let start = Instant::now();
+    let integrator = match args.integrator {
+        IntegratorArg::Twopass if args.forward_only => Integrator::TwoPass(Lightmaps::Off),
+        IntegratorArg::Twopass => match &args.lightmaps {
+            Some(path) => Integrator::TwoPass(Lightmaps::Given(lightmap::read_for(
+                path,
+                &scene.layout,
+                scene.hash,
+                args.force,
+            )?)),
+            None => Integrator::TwoPass(Lightmaps::Shoot),
+        },
+        IntegratorArg::Lighttrace => Integrator::LightTrace {
+            diffuse_depth: args.diffuse_depth,
+        },
+        IntegratorArg::Pathtrace => Integrator::PathTrace,
+    };
+    let bars = Bars::new(quiet);
+    let rendered = pool.install(|| arvo::render::render(&scene, &integrator, &bars))?;
+    if let (Some(report), Some(lighting), false) = (&rendered.light_pass, &rendered.lighting, quiet)
+    {
+        print_light_pass(&scene, lighting, report);
+    }
+    let s = scene.settings;
+    image_io::write(&rendered.image, &args.output, s.exposure)?;
+    if let Some(dir) = &args.aov {
+        arvo::aov::write(&pool.install(|| arvo::aov::render(&scene)), dir)?;
+    }
+    if !quiet {
+        let mode = match (&integrator, &rendered.lighting) {
+            (Integrator::TwoPass(Lightmaps::Off), _) => "forward-only".to_string(),
+            (Integrator::TwoPass(Lightmaps::Given(_)), _) => {
+                let path = args
+                    .lightmaps
+                    .as_deref()
+                    .unwrap_or(std::path::Path::new(""));
+                format!("lightmaps from {}", path.display())
+            }
+            (Integrator::TwoPass(Lightmaps::Shoot), Some(l)) => {
+                format!("two-pass, {} photons", l.lightmap.photons)
+            }
+            (Integrator::LightTrace { .. }, _) => {
+                format!("light tracing, {} photons", scene.light.photons)
+            }
+            _ => "path tracing".to_string(),
+        };
+        eprintln!(
+            "wrote {} ({}x{}, {} spp, {mode}, {} primitives, {} threads) in {:.2} s",
+            args.output.display(),
+            s.width,
+            s.height,
+            s.spp,
+            scene.accel.len(),
+            pool.current_num_threads(),
+            start.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+/// Prints where a light pass's flux went (and, adaptive, the texels it made).
+pub fn print_light_pass(scene: &Scene, lighting: &Lighting, report: &LightPassReport) {
+    let lm = &lighting.lightmap;
+    let w = report.ledger.watts(lm.quantum, lm.photons);
+    eprintln!(
+        "light pass: {} photons in {:.2} s toward {} specular objects; flux (W, mean of RGB): emitted {:.4}, deposited {:.4}, absorbed {:.4}, escaped {:.4}, direct (dropped) {:.4}",
+        lm.photons,
+        report.seconds,
+        scene.targets.len(),
+        w.emitted,
+        w.deposited,
+        w.absorbed,
+        w.escaped,
+        w.dropped
+    );
+    if scene.light.adaptive.is_some() {
+        let mb = |l: &lightmap::Layout| lightmap::adaptive::bytes(l) as f64 / (1 << 20) as f64;
+        eprintln!(
+            "adaptive lightmap: {} texels, {:.2} MB (fixed texels: {}, {:.2} MB)",
+            lighting.layout.texels(),
+            mb(&lighting.layout),
+            scene.layout.texels(),
+            mb(&scene.layout),
+        );
+    }
+}

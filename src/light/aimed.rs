@@ -1,0 +1,197 @@
+//! Photons aimed at the specular objects: cones around their bounding spheres for point, spot
+//! and area lights, discs across the beam for directional lights. The light pass's emission.
+
+use super::Light;
+use crate::geometry::{Sphere, offset_origin};
+use crate::sampling::{to_frame, uniform_sphere};
+use glam::Vec3A;
+use obvhs::ray::Ray;
+use rand::{RngExt, rngs::SmallRng};
+use std::f64::consts::PI;
+
+impl Light {
+    /// A photon aimed at `targets` (directional: from upstream of `world`): its ray and flux
+    /// estimate (W per channel), exact for the directions or area it was drawn from (a
+    /// one-sample mixture over overlapping cones or discs). None when it carries nothing.
+    pub fn aimed_photon(
+        &self,
+        targets: &[Sphere],
+        world: &Sphere,
+        rng: &mut SmallRng,
+    ) -> Option<(Ray, [f64; 3])> {
+        let scale = |v: Vec3A, k: f64| [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k];
+        match *self {
+            Light::Point {
+                position,
+                intensity,
+            } => {
+                let (dir, k) = sample_cones(position, targets, rng)?;
+                Some((
+                    Ray::new(position, dir, 0.0, f32::INFINITY),
+                    scale(intensity, k),
+                ))
+            }
+            Light::Spot {
+                position,
+                axis,
+                intensity,
+                cutoff,
+                beam,
+            } => {
+                let (dir, k) = sample_cones(position, targets, rng)?;
+                let f = Light::spot_falloff(axis, cutoff, beam, dir) as f64;
+                (f > 0.0).then(|| {
+                    (
+                        Ray::new(position, dir, 0.0, f32::INFINITY),
+                        scale(intensity, k * f),
+                    )
+                })
+            }
+            Light::Directional {
+                direction,
+                irradiance,
+            } => {
+                let (x, k) = sample_discs(direction, targets, rng)?;
+                let back = (x - world.center).dot(direction) + world.radius;
+                Some((
+                    Ray::new(x - direction * back.max(0.0), direction, 0.0, f32::INFINITY),
+                    scale(irradiance, k),
+                ))
+            }
+            Light::Sphere { sphere, radiance } => {
+                let n = uniform_sphere((rng.random(), rng.random()));
+                let y = sphere.center + n * sphere.radius;
+                let (dir, k) = sample_cones(y, targets, rng)?;
+                let cos = n.dot(dir) as f64;
+                let area = 4.0 * PI * (sphere.radius as f64).powi(2);
+                (cos > 0.0).then(|| {
+                    (
+                        Ray::new(offset_origin(y, n), dir, 0.0, f32::INFINITY),
+                        scale(radiance, k * cos * area),
+                    )
+                })
+            }
+            Light::Quad { quad, radiance } => {
+                let y = quad.origin
+                    + quad.edge_u * rng.random::<f32>()
+                    + quad.edge_v * rng.random::<f32>();
+                let n = quad.normal();
+                let (dir, k) = sample_cones(y, targets, rng)?;
+                let cos = n.dot(dir) as f64;
+                (cos > 0.0).then(|| {
+                    (
+                        Ray::new(offset_origin(y, n), dir, 0.0, f32::INFINITY),
+                        scale(radiance, k * cos * quad.area() as f64),
+                    )
+                })
+            }
+        }
+    }
+
+    /// A scale for the flux a light sends toward the targets (exact for point and directional
+    /// lights, a rough bound for the others); it sets the quantum and the light selection.
+    pub fn reference_flux(&self, targets: &[Sphere]) -> [f64; 3] {
+        let cones = |x: Vec3A| 2.0 * PI * targets.iter().map(|t| cone(x, t).1).sum::<f64>();
+        let (v, k) = match *self {
+            Light::Point {
+                position,
+                intensity,
+            }
+            | Light::Spot {
+                position,
+                intensity,
+                ..
+            } => (intensity, cones(position)),
+            Light::Directional { irradiance, .. } => (
+                irradiance,
+                PI * targets
+                    .iter()
+                    .map(|t| (t.radius as f64).powi(2))
+                    .sum::<f64>(),
+            ),
+            Light::Sphere { sphere, radiance } => (
+                radiance,
+                0.5 * 4.0 * PI * (sphere.radius as f64).powi(2) * cones(sphere.center),
+            ),
+            Light::Quad { quad, radiance } => (
+                radiance,
+                0.5 * quad.area() as f64 * cones(quad.origin + 0.5 * (quad.edge_u + quad.edge_v)),
+            ),
+        };
+        [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k]
+    }
+}
+
+/// Solid angle (sr) and `1 - cos` of the half-angle of the cone from `x` around `s`
+/// (the whole sphere of directions when `x` is inside it).
+#[inline]
+fn cone(x: Vec3A, s: &Sphere) -> (Vec3A, f64) {
+    let v = s.center - x;
+    let d2 = v.length_squared() as f64;
+    let r2 = (s.radius as f64).powi(2);
+    if d2 <= r2 {
+        return (Vec3A::Z, 2.0);
+    }
+    let sin2 = r2 / d2;
+    let one_minus_cos = sin2 / (1.0 + (1.0 - sin2).sqrt());
+    (v / d2.sqrt() as f32, one_minus_cos)
+}
+
+/// A direction from `x` uniform in the union of the cones toward `targets`, with its weight
+/// 1 / pdf (total solid angle over the number of cones that contain it). None if there is none.
+fn sample_cones(x: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
+    let total: f64 = targets.iter().map(|t| cone(x, t).1).sum();
+    if total <= 0.0 {
+        return None;
+    }
+    let mut pick = rng.random::<f64>() * total;
+    let (axis, omc) = targets.iter().map(|t| cone(x, t)).find(|c| {
+        pick -= c.1;
+        pick < 0.0
+    })?;
+    let one_minus_cos = rng.random::<f64>() * omc;
+    let cos = 1.0 - one_minus_cos;
+    let sin = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt();
+    let phi = 2.0 * PI * rng.random::<f64>();
+    let dir = to_frame(
+        axis,
+        Vec3A::new(
+            (sin * phi.cos()) as f32,
+            (sin * phi.sin()) as f32,
+            cos as f32,
+        ),
+    )
+    .normalize();
+    let m = targets
+        .iter()
+        .filter(|t| {
+            let (a, omc) = cone(x, t);
+            1.0 - a.dot(dir) as f64 <= omc * (1.0 + 1e-6) + 1e-12
+        })
+        .count()
+        .max(1);
+    Some((dir, 2.0 * PI * total / m as f64))
+}
+
+/// A point uniform in the union of the discs across a beam along `d` that cover `targets`,
+/// with its weight 1 / pdf (total area over the number of discs that contain it).
+fn sample_discs(d: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
+    let total: f64 = targets.iter().map(|t| (t.radius as f64).powi(2)).sum();
+    let mut pick = rng.random::<f64>() * total;
+    let t = targets.iter().find(|t| {
+        pick -= (t.radius as f64).powi(2);
+        pick < 0.0
+    })?;
+    let r = t.radius * rng.random::<f32>().sqrt();
+    let phi = std::f32::consts::TAU * rng.random::<f32>();
+    let x = t.center + to_frame(d, Vec3A::new(r * phi.cos(), r * phi.sin(), 0.0));
+    let m = targets
+        .iter()
+        .filter(|s| {
+            let v = x - s.center;
+            (v - v.dot(d) * d).length() <= s.radius * (1.0 + 1e-6)
+        })
+        .count()
+        .max(1);
+    Some((x, PI * total / m as f64))
+}

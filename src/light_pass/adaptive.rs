@@ -1,0 +1,88 @@
+//! Adaptive lightmaps' light pass: a pilot of independent photons decides each patch's
+//! quadtree of texels (`lightmap::adaptive`), then the run's photons are shot into it.
+
+use super::emission::Emission;
+use super::tracer::{PhotonTracer, Texels};
+use super::{BATCH, Ledger, LightPassOptions, shard_batches};
+use crate::lightmap::Lighting;
+use crate::lightmap::adaptive::{self, Adaptive, PilotPoint};
+use crate::scene::Scene;
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// Photons of an adaptive run's pilot: a quarter of the run's, but no fewer than the run's
+/// own or 65,536 (a small run's pilot could not see its caustics), and at most 16 Mi.
+pub fn pilot_photons(photons: u64) -> u64 {
+    photons.div_ceil(4).max(photons.min(1 << 16)).min(1 << 24)
+}
+
+/// Flag of the pilot's photon stream indices: no run's batch index reaches it, so the pilot's
+/// photons are independent of every run's.
+const PILOT_STREAMS: u64 = 1 << 63;
+
+/// The light pass into adaptive texels. A pilot (`pilot_photons` more photons, from streams
+/// of their own, traced by every shard so all shards build the same trees) decides each
+/// patch's quadtree (`lightmap::adaptive`); then the run's photons are shot into it. The tree
+/// does not depend on them, so each texel's estimate stays unbiased, and its flux equals a
+/// fixed-texel run's of the same photons exactly.
+pub(super) fn run_adaptive(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    adaptive: &Adaptive,
+    batch_done: &(dyn Fn() + Sync),
+) -> Result<(Lighting, Ledger), String> {
+    let emission = Emission::new(scene);
+    let tracer = PhotonTracer {
+        scene,
+        emission: &emission,
+        layout: &scene.layout,
+    };
+    let pilot = LightPassOptions {
+        photons: pilot_photons(opts.photons),
+        ..*opts
+    };
+    let refinable: Vec<bool> = scene
+        .layout
+        .patches
+        .iter()
+        .map(|p| p.root_grid().is_some())
+        .collect();
+    let landed: Vec<Vec<PilotPoint>> = (0..pilot.photons.div_ceil(BATCH))
+        .into_par_iter()
+        .map(|b| {
+            let mut out = Vec::new();
+            tracer.batch(
+                &pilot,
+                b,
+                PILOT_STREAMS | b,
+                &mut Ledger::default(),
+                &mut |l| {
+                    if refinable[l.patch] {
+                        out.push(PilotPoint {
+                            patch: l.patch as u32,
+                            u: l.u,
+                            v: l.v,
+                            flux: l.quanta.iter().sum(),
+                        });
+                    }
+                },
+            );
+            batch_done();
+            out
+        })
+        .collect();
+    let points = landed.concat();
+    let scale = opts.photons as f64 / pilot.photons.max(1) as f64;
+    let trees = adaptive::trees(&scene.layout, &points, scale, adaptive)?;
+    let layout = scene.layout.refine(trees)?;
+    let texels = Texels::new(layout.texels());
+    let mine = shard_batches(opts.photons, opts.shard);
+    let tracer = PhotonTracer {
+        layout: &layout,
+        ..tracer
+    };
+    let ledger = tracer.shoot_into(&texels, opts, mine.clone(), batch_done);
+    let lightmap = texels.into_lightmap(scene.hash, emission.quantum, opts, mine);
+    let layout = Arc::new(layout);
+    Ok((Lighting { layout, lightmap }, ledger))
+}

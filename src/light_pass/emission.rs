@@ -1,0 +1,102 @@
+//! How photons leave the lights: which light (by the flux it sends toward the specular
+//! objects), and the flux quantum. Each light aims its own photons (`Light::aimed_photon`).
+
+use super::QUANTA_PER_REFERENCE;
+use crate::geometry::Sphere;
+use crate::scene::{Light, Scene};
+use glam::Vec3A;
+use obvhs::ray::Ray;
+use rand::{RngExt, rngs::SmallRng};
+
+/// How photons leave the lights: which light, and the flux quantum.
+pub(super) struct Emission<'a> {
+    lights: &'a [Light],
+    targets: &'a [Sphere],
+    /// Cumulative selection probabilities of the lights.
+    cdf: Vec<f64>,
+    /// Watts per quantum, per channel.
+    pub(super) quantum: [f64; 3],
+    /// Bounding sphere of the bounded geometry: directional photons start outside it.
+    world: Sphere,
+    /// Photons carry wavelengths (some glass disperses).
+    spectral: bool,
+}
+
+impl<'a> Emission<'a> {
+    /// The emission of `scene`'s lights toward its specular targets.
+    pub(super) fn new(scene: &'a Scene) -> Self {
+        let targets = &scene.targets[..];
+        let reference: Vec<[f64; 3]> = scene
+            .lights
+            .iter()
+            .map(|l| l.reference_flux(targets))
+            .collect();
+        let total: [f64; 3] = std::array::from_fn(|c| reference.iter().map(|r| r[c]).sum());
+        let weight: Vec<f64> = reference
+            .iter()
+            .map(|r| r.iter().cloned().fold(0.0, f64::max))
+            .collect();
+        let sum: f64 = weight.iter().sum();
+        let floor = 1e-3 * sum / weight.len().max(1) as f64;
+        let weight: Vec<f64> = weight
+            .iter()
+            .map(|&w| if w > 0.0 { w.max(floor) } else { 0.0 })
+            .collect();
+        let wsum: f64 = weight.iter().sum();
+        let mut acc = 0.0;
+        let cdf = weight.iter().map(|w| {
+            acc += w / wsum.max(f64::MIN_POSITIVE);
+            acc
+        });
+        let world = match scene.accel.bounds() {
+            Some(b) => Sphere {
+                center: b.center(),
+                radius: 0.5 * b.diagonal().length() + 1.0,
+            },
+            None => Sphere {
+                center: Vec3A::ZERO,
+                radius: 1.0,
+            },
+        };
+        Emission {
+            lights: &scene.lights,
+            targets,
+            cdf: cdf.collect(),
+            quantum: total.map(|t| {
+                if t > 0.0 {
+                    t / QUANTA_PER_REFERENCE
+                } else {
+                    1.0
+                }
+            }),
+            world,
+            spectral: scene.spectral,
+        }
+    }
+
+    /// A photon: ray, flux in quanta and, in a dispersive scene, its wavelength (nm); None
+    /// when it carries nothing.
+    pub(super) fn sample(&self, rng: &mut SmallRng) -> Option<(Ray, [u64; 3], Option<f32>)> {
+        if self.targets.is_empty() || self.cdf.is_empty() {
+            return None;
+        }
+        let u: f64 = rng.random();
+        let l = self
+            .cdf
+            .iter()
+            .position(|&c| u < c)
+            .unwrap_or(self.cdf.len().saturating_sub(1));
+        let prob = self.cdf[l] - if l == 0 { 0.0 } else { self.cdf[l - 1] };
+        if prob <= 0.0 {
+            return None;
+        }
+        let (ray, flux) = self.lights[l].aimed_photon(self.targets, &self.world, rng)?;
+        let (lambda, w) = crate::spectrum::sample(self.spectral, rng.random());
+        let quanta: [u64; 3] = std::array::from_fn(|c| {
+            (flux[c] * w[c] as f64 / prob / self.quantum[c])
+                .round()
+                .min(1e18) as u64
+        });
+        (quanta != [0; 3]).then_some((ray, quanta, lambda))
+    }
+}

@@ -1,0 +1,89 @@
+//! Where a light pass's flux went, booked exactly in integer quanta.
+
+/// Where the emitted flux went, in quanta per channel: emitted + roulette_gained equals
+/// deposited + absorbed + escaped + dropped + capped + roulette_lost, exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Ledger {
+    /// Flux leaving the lights toward specular objects.
+    pub emitted: [u128; 3],
+    /// Deposited into lightmap texels.
+    pub deposited: [u128; 3],
+    /// Absorbed by mirrors, glass (Beer–Lambert) and emitter surfaces.
+    pub absorbed: [u128; 3],
+    /// Left the scene, or landed on a plane outside its lightmap region.
+    pub escaped: [u128; 3],
+    /// Reached a diffuse surface without a specular bounce (the eye pass's light).
+    pub dropped: [u128; 3],
+    /// Still travelling at the depth cap.
+    pub capped: [u128; 3],
+    /// Removed by Russian roulette.
+    pub roulette_lost: [u128; 3],
+    /// Added by Russian roulette (the survivors' boost).
+    pub roulette_gained: [u128; 3],
+}
+
+impl Ledger {
+    /// Both ledgers' columns added.
+    pub(super) fn add(mut self, o: Ledger) -> Ledger {
+        for c in 0..3 {
+            self.emitted[c] += o.emitted[c];
+            self.deposited[c] += o.deposited[c];
+            self.absorbed[c] += o.absorbed[c];
+            self.escaped[c] += o.escaped[c];
+            self.dropped[c] += o.dropped[c];
+            self.capped[c] += o.capped[c];
+            self.roulette_lost[c] += o.roulette_lost[c];
+            self.roulette_gained[c] += o.roulette_gained[c];
+        }
+        self
+    }
+
+    /// Books `n` quanta into one of the ledger's columns.
+    pub(super) fn book(column: &mut [u128; 3], n: [u64; 3]) {
+        for c in 0..3 {
+            column[c] += n[c] as u128;
+        }
+    }
+
+    /// (in, out) totals over all channels: emitted + gained, and everything that left.
+    pub fn totals(&self) -> (u128, u128) {
+        let s = |a: &[u128; 3]| a.iter().sum::<u128>();
+        let outflow = s(&self.deposited)
+            + s(&self.absorbed)
+            + s(&self.escaped)
+            + s(&self.dropped)
+            + s(&self.capped)
+            + s(&self.roulette_lost);
+        (s(&self.emitted) + s(&self.roulette_gained), outflow)
+    }
+
+    /// The main columns in watts (mean over RGB) for a lightmap of `photons` photons with flux
+    /// quantum `quantum`.
+    pub fn watts(&self, quantum: [f64; 3], photons: u64) -> Watts {
+        let w = |a: &[u128; 3]| {
+            (0..3).map(|c| a[c] as f64 * quantum[c]).sum::<f64>() / 3.0 / photons.max(1) as f64
+        };
+        Watts {
+            emitted: w(&self.emitted),
+            deposited: w(&self.deposited),
+            absorbed: w(&self.absorbed),
+            escaped: w(&self.escaped),
+            dropped: w(&self.dropped),
+        }
+    }
+}
+
+/// A ledger's main columns in watts, mean over RGB.
+#[derive(Clone, Copy, Debug)]
+pub struct Watts {
+    /// Left the lights toward specular objects.
+    pub emitted: f64,
+    /// Stored in the lightmap.
+    pub deposited: f64,
+    /// Absorbed on the way.
+    pub absorbed: f64,
+    /// Left the scene.
+    pub escaped: f64,
+    /// Reached a diffuse surface directly (the eye pass's light).
+    pub dropped: f64,
+}

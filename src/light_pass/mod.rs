@@ -1,0 +1,89 @@
+//! The light pass: photons leave the lights aimed only at specular objects (cones around their
+//! bounding spheres for point, spot and area lights; discs across the beam for directional
+//! lights), follow mirror and dielectric chains, and deposit their flux into the lightmap when
+//! they first reach a diffuse surface after at least one specular bounce (paths L S+ D; see
+//! `docs/DESIGN.md` for what each pass owns).
+//!
+//! Each photon's flux is exact for the directions or area it was drawn from, and is carried as
+//! integer quanta per channel, so every loss is booked exactly in the `Ledger` and sums do not
+//! depend on thread or batch order.
+
+mod adaptive;
+mod emission;
+mod ledger;
+mod tracer;
+
+pub use adaptive::pilot_photons;
+pub use ledger::{Ledger, Watts};
+
+use crate::lightmap::Lighting;
+use crate::scene::Scene;
+use emission::Emission;
+use std::sync::Arc;
+use tracer::{PhotonTracer, Texels};
+
+/// Photons per batch: the unit of work, of random streams and of shards.
+pub const BATCH: u64 = 1 << 14;
+
+/// Salt that separates the light pass's random streams from the eye pass's.
+pub(crate) const LIGHT_SALT: u64 = 0x6c69_6768_7470_6173;
+
+/// Fixed-point scale: a photon of the reference flux carries 2^30 quanta per channel.
+const QUANTA_PER_REFERENCE: f64 = (1u64 << 30) as f64;
+
+/// Russian roulette starts once a photon keeps less than this fraction of its emitted flux.
+const ROULETTE_BELOW: f64 = 0.1;
+
+/// Which photons to shoot.
+#[derive(Clone, Copy, Debug)]
+pub struct LightPassOptions {
+    /// Photons in the whole run (all shards).
+    pub photons: u64,
+    /// Seed of the photon streams.
+    pub seed: u64,
+    /// This process's shard: (index, count); (0, 1) shoots everything.
+    pub shard: (u64, u64),
+}
+
+/// The batches of shard `index` of `count` for a run of `photons` photons.
+pub fn shard_batches(photons: u64, (index, count): (u64, u64)) -> std::ops::Range<u64> {
+    let total = photons.div_ceil(BATCH) as u128;
+    let at = |i: u64| (total * i as u128 / count.max(1) as u128) as u64;
+    at(index)..at(index + 1)
+}
+
+/// Runs the light pass as the scene asks: into the scene's own texels, or into adaptive ones
+/// (`scene.light.adaptive`) that a pilot decides; `batch_done` is called after each batch of
+/// `BATCH` photons (the pilot's included). Returns the lighting and where the flux went; fails
+/// only when adaptive texels do not fit their budget.
+pub fn run(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    batch_done: &(dyn Fn() + Sync),
+) -> Result<(Lighting, Ledger), String> {
+    if let Some(a) = &scene.light.adaptive {
+        return adaptive::run_adaptive(scene, opts, a, batch_done);
+    }
+    let emission = Emission::new(scene);
+    let tracer = PhotonTracer {
+        scene,
+        emission: &emission,
+        layout: &scene.layout,
+    };
+    let texels = Texels::new(scene.layout.texels());
+    let batches = shard_batches(opts.photons, opts.shard);
+    let ledger = tracer.shoot_into(&texels, opts, batches.clone(), batch_done);
+    let lightmap = texels.into_lightmap(scene.hash, emission.quantum, opts, batches);
+    let layout = Arc::clone(&scene.layout);
+    Ok((Lighting { layout, lightmap }, ledger))
+}
+
+/// Batches the light pass of `scene` traces for shard `shard` (the pilot's included).
+pub fn traced_batches(scene: &Scene, photons: u64, shard: (u64, u64)) -> u64 {
+    let mine = shard_batches(photons, shard);
+    let pilot = match scene.light.adaptive {
+        Some(_) => pilot_photons(photons).div_ceil(BATCH),
+        None => 0,
+    };
+    mine.end - mine.start + pilot
+}

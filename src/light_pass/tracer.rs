@@ -1,0 +1,220 @@
+//! Photon tracing: each photon follows its mirror and dielectric chain to the first diffuse
+//! surface (paths L S+ D), with Russian roulette once it keeps little of its flux, and every
+//! quantum of flux is booked in the ledger.
+
+use super::emission::Emission;
+use super::{BATCH, LIGHT_SALT, Ledger, LightPassOptions, ROULETTE_BELOW};
+use crate::accel::SurfaceHit;
+use crate::geometry::offset_origin;
+use crate::lightmap::{Layout, Lightmap};
+use crate::sampling::stream;
+use crate::scatter::{Transport, specular};
+use crate::scene::{Material, Scene};
+use glam::Vec3A;
+use obvhs::ray::Ray;
+use rand::{RngExt, rngs::SmallRng};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+
+/// Texel sums the photons of many threads add into.
+pub(super) struct Texels {
+    quanta: Vec<AtomicU64>,
+    counts: Vec<AtomicU32>,
+}
+
+impl Texels {
+    /// `texels` empty sums.
+    pub(super) fn new(texels: usize) -> Self {
+        Texels {
+            quanta: (0..texels * 3).map(|_| AtomicU64::new(0)).collect(),
+            counts: (0..texels).map(|_| AtomicU32::new(0)).collect(),
+        }
+    }
+
+    /// Adds one photon's quanta to texel `t`.
+    #[inline]
+    fn add(&self, t: usize, n: [u64; 3]) {
+        for (sum, q) in self.quanta[3 * t..3 * t + 3].iter().zip(n) {
+            sum.fetch_add(q, Ordering::Relaxed);
+        }
+        self.counts[t].fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// The lightmap of the photons of `batches`.
+    pub(super) fn into_lightmap(
+        self,
+        scene_hash: u64,
+        quantum: [f64; 3],
+        opts: &LightPassOptions,
+        batches: std::ops::Range<u64>,
+    ) -> Lightmap {
+        let mut lightmap = Lightmap::new(scene_hash, quantum, self.counts.len());
+        lightmap.photons = batches
+            .clone()
+            .map(|b| ((b + 1) * BATCH).min(opts.photons) - b * BATCH)
+            .sum();
+        if !batches.is_empty() {
+            lightmap.batches = vec![(opts.seed, batches.start, batches.end)];
+        }
+        for (t, q) in lightmap.quanta.iter_mut().enumerate() {
+            *q = std::array::from_fn(|c| self.quanta[3 * t + c].load(Ordering::Relaxed));
+        }
+        for (c, a) in lightmap.counts.iter_mut().zip(&self.counts) {
+            *c = a.load(Ordering::Relaxed);
+        }
+        lightmap
+    }
+}
+
+/// Traces photons and books where their flux goes.
+#[derive(Clone, Copy)]
+pub(super) struct PhotonTracer<'a> {
+    /// The scene.
+    pub(super) scene: &'a Scene,
+    /// How photons leave the lights.
+    pub(super) emission: &'a Emission<'a>,
+    /// The texels photons land in.
+    pub(super) layout: &'a Layout,
+}
+
+/// Where a photon landed: patch, triangle within a mesh patch, (u, v) and flux in quanta.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Landing {
+    pub(super) patch: usize,
+    pub(super) local: u32,
+    pub(super) u: f32,
+    pub(super) v: f32,
+    pub(super) quanta: [u64; 3],
+}
+
+/// `n` scaled by per-channel factors, rounded to quanta.
+#[inline]
+fn scaled(n: [u64; 3], f: Vec3A) -> [u64; 3] {
+    let f = f.to_array();
+    std::array::from_fn(|c| (n[c] as f64 * f[c].clamp(0.0, 1.0) as f64).round() as u64)
+}
+
+impl PhotonTracer<'_> {
+    /// Traces `batches` in parallel into `texels`; their ledger.
+    pub(super) fn shoot_into(
+        &self,
+        texels: &Texels,
+        opts: &LightPassOptions,
+        batches: std::ops::Range<u64>,
+        batch_done: &(dyn Fn() + Sync),
+    ) -> Ledger {
+        batches
+            .into_par_iter()
+            .map(|b| {
+                let mut ledger = Ledger::default();
+                self.batch(opts, b, b, &mut ledger, &mut |l| {
+                    texels.add(self.layout.texel(l.patch, l.local, l.u, l.v), l.quanta)
+                });
+                batch_done();
+                ledger
+            })
+            .reduce(Ledger::default, Ledger::add)
+    }
+
+    /// Traces the photons of batch `b` of `opts` from random stream `index`, handing each
+    /// landing to `land`.
+    pub(super) fn batch(
+        &self,
+        opts: &LightPassOptions,
+        b: u64,
+        index: u64,
+        ledger: &mut Ledger,
+        land: &mut dyn FnMut(Landing),
+    ) {
+        let mut rng = stream(opts.seed ^ LIGHT_SALT, index);
+        for _ in b * BATCH..((b + 1) * BATCH).min(opts.photons) {
+            self.photon(&mut rng, ledger, land);
+        }
+    }
+
+    /// Traces one photon through its specular chain and books where its flux went.
+    fn photon(&self, rng: &mut SmallRng, ledger: &mut Ledger, land: &mut dyn FnMut(Landing)) {
+        let Some((mut ray, mut n, lambda)) = self.emission.sample(rng) else {
+            return;
+        };
+        let time = if self.scene.motion_blur {
+            rng.random()
+        } else {
+            0.0
+        };
+        Ledger::book(&mut ledger.emitted, n);
+        let emitted_max = *n.iter().max().unwrap_or(&0) as f64;
+        let scene = self.scene;
+        for bounce in 0..scene.light.max_depth {
+            let Some(arrival) = scene.accel.arrive(&ray, time) else {
+                return Ledger::book(&mut ledger.escaped, n);
+            };
+            let (sh, front, ng) = (arrival.sh, arrival.front, arrival.ng);
+            let d = ray.direction;
+            let material = &scene.materials[sh.info.material as usize];
+            let dir = match material {
+                Material::Emitter { .. } => return Ledger::book(&mut ledger.absorbed, n),
+                Material::Diffuse { .. } if bounce == 0 => {
+                    return Ledger::book(&mut ledger.dropped, n);
+                }
+                Material::Diffuse { .. } => return self.deposit(&sh, front, n, ledger, land),
+                _ => {
+                    let u = rng.random::<f32>();
+                    let Some(b) = specular(material, &arrival, d, u, lambda, Transport::Flux)
+                    else {
+                        return;
+                    };
+                    let kept = scaled(n, b.weight);
+                    Ledger::book(
+                        &mut ledger.absorbed,
+                        std::array::from_fn(|c| n[c] - kept[c]),
+                    );
+                    n = kept;
+                    b.dir
+                }
+            };
+            let side = if dir.dot(ng) > 0.0 { ng } else { -ng };
+            ray = Ray::new(offset_origin(sh.p, side), dir, 0.0, f32::INFINITY);
+            let now = *n.iter().max().unwrap_or(&0) as f64;
+            if now == 0.0 {
+                return;
+            }
+            if now < ROULETTE_BELOW * emitted_max {
+                let p = now / (ROULETTE_BELOW * emitted_max);
+                if rng.random::<f64>() >= p {
+                    return Ledger::book(&mut ledger.roulette_lost, n);
+                }
+                let boosted: [u64; 3] = std::array::from_fn(|c| (n[c] as f64 / p).round() as u64);
+                Ledger::book(
+                    &mut ledger.roulette_gained,
+                    std::array::from_fn(|c| boosted[c] - n[c]),
+                );
+                n = boosted;
+            }
+        }
+        Ledger::book(&mut ledger.capped, n);
+    }
+
+    /// Stores a photon's flux where it landed on a diffuse surface.
+    fn deposit(
+        &self,
+        sh: &SurfaceHit,
+        front: bool,
+        n: [u64; 3],
+        ledger: &mut Ledger,
+        land: &mut dyn FnMut(Landing),
+    ) {
+        let shape = self.scene.accel.shape(sh);
+        let Some((patch, u, v)) = self.layout.coords(shape, &sh.info, sh.local_p, front) else {
+            return Ledger::book(&mut ledger.escaped, n);
+        };
+        land(Landing {
+            patch,
+            local: sh.info.local,
+            u,
+            v,
+            quanta: n,
+        });
+        Ledger::book(&mut ledger.deposited, n);
+    }
+}

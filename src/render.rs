@@ -1,0 +1,159 @@
+//! One way to render: every integrator behind one entry point, and the two-pass recipe (light
+//! pass, then the eye pass on the lighting it returns) written once, for the CLI, `compare`,
+//! `sweep` and the tests alike.
+
+use crate::error::{Error, Result};
+use crate::image_io::Image;
+use crate::light_pass::{self, Ledger, LightPassOptions};
+use crate::lightmap::Lighting;
+use crate::scene::Scene;
+use crate::{eye_pass, reference, tiles};
+use std::time::Instant;
+
+/// What long work reports as it goes: a stage of `len` steps starts, steps end (from any
+/// thread), the stage ends.
+pub trait Progress: Sync {
+    /// A stage of `len` steps counted in `unit` begins.
+    fn start(&self, what: &str, len: u64, unit: &str);
+    /// One step of the current stage is done.
+    fn step(&self);
+    /// The current stage is over.
+    fn finish(&self);
+}
+
+/// Progress that reports nothing.
+pub struct Silent;
+
+impl Progress for Silent {
+    fn start(&self, _: &str, _: u64, _: &str) {}
+    fn step(&self) {}
+    fn finish(&self) {}
+}
+
+/// Where a two-pass render's lightmap comes from.
+#[derive(Clone, Debug)]
+pub enum Lightmaps {
+    /// A light pass of the scene's photons and seed, run now.
+    Shoot,
+    /// Lighting made before (e.g. read with `lightmap::read_for`).
+    Given(Lighting),
+    /// None: forward-only, plain raytracing without caustics.
+    Off,
+}
+
+/// The rendering methods.
+#[derive(Clone, Debug)]
+pub enum Integrator {
+    /// The eye pass on a lightmap (or none).
+    TwoPass(Lightmaps),
+    /// Light tracing (reference) of the scene's photon count, connecting at most
+    /// `diffuse_depth` diffuse vertices of each photon to the camera.
+    LightTrace {
+        /// `u32::MAX`: every path; 1: only the paths two-pass models.
+        diffuse_depth: u32,
+    },
+    /// Path tracing (reference) with next-event estimation, at the scene's spp.
+    PathTrace,
+}
+
+/// A light pass that ran, with where its flux went and how long it took.
+#[derive(Clone, Debug)]
+pub struct LightPassReport {
+    /// Flux booked per column.
+    pub ledger: Ledger,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+/// A rendered image and the lighting it was rendered with.
+pub struct Rendered {
+    /// The image.
+    pub image: Image,
+    /// The lighting the eye pass read (two-pass, unless forward-only).
+    pub lighting: Option<Lighting>,
+    /// The light pass, when one ran.
+    pub light_pass: Option<LightPassReport>,
+}
+
+/// Renders `scene` (its settings and photon budget) with `integrator`.
+pub fn render(scene: &Scene, integrator: &Integrator, progress: &dyn Progress) -> Result<Rendered> {
+    let s = &scene.settings;
+    let tiles = tiles::tile_count(s.width, s.height);
+    let image_only = |image| Rendered {
+        image,
+        lighting: None,
+        light_pass: None,
+    };
+    Ok(match integrator {
+        Integrator::TwoPass(Lightmaps::Shoot) => {
+            let opts = LightPassOptions {
+                photons: scene.light.photons,
+                seed: s.seed,
+                shard: (0, 1),
+            };
+            two_pass(scene, &opts, progress)?
+        }
+        Integrator::TwoPass(Lightmaps::Given(lighting)) => Rendered {
+            image: eye(scene, Some(lighting), progress),
+            lighting: Some(lighting.clone()),
+            light_pass: None,
+        },
+        Integrator::TwoPass(Lightmaps::Off) => image_only(eye(scene, None, progress)),
+        Integrator::LightTrace { diffuse_depth } => {
+            progress.start("light tracing", reference::LIGHT_TRACE_CHUNKS, "chunks");
+            let image =
+                reference::light_trace(scene, scene.light.photons, s.seed, *diffuse_depth, &|| {
+                    progress.step()
+                });
+            progress.finish();
+            image_only(image)
+        }
+        Integrator::PathTrace => {
+            progress.start("path tracing", tiles, "tiles");
+            let image = reference::path_trace(scene, s.spp, s.seed, &|| progress.step());
+            progress.finish();
+            image_only(image)
+        }
+    })
+}
+
+/// Both passes: the light pass of `opts` (adaptive if the scene asks), then the eye pass on
+/// the lighting it returns.
+pub fn two_pass(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    progress: &dyn Progress,
+) -> Result<Rendered> {
+    let (lighting, light_pass) = shoot(scene, opts, progress)?;
+    Ok(Rendered {
+        image: eye(scene, Some(&lighting), progress),
+        lighting: Some(lighting),
+        light_pass: Some(light_pass),
+    })
+}
+
+/// The light pass of `opts` (adaptive if the scene asks), reported to `progress`.
+pub fn shoot(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    progress: &dyn Progress,
+) -> Result<(Lighting, LightPassReport)> {
+    let batches = light_pass::traced_batches(scene, opts.photons, opts.shard);
+    progress.start("light pass", batches, "photon batches");
+    let start = Instant::now();
+    let (lighting, ledger) = light_pass::run(scene, opts, &|| progress.step())
+        .map_err(|m| Error::Input(format!("adaptive lightmap: {m}")))?;
+    progress.finish();
+    let seconds = start.elapsed().as_secs_f64();
+    Ok((lighting, LightPassReport { ledger, seconds }))
+}
+
+/// The eye pass with `lighting`'s irradiance, or forward-only.
+fn eye(scene: &Scene, lighting: Option<&Lighting>, progress: &dyn Progress) -> Image {
+    let s = &scene.settings;
+    let irradiance = lighting.map(Lighting::irradiance);
+    progress.start("rendering", tiles::tile_count(s.width, s.height), "tiles");
+    let image = eye_pass::render(scene, irradiance.as_ref(), &|| progress.step());
+    progress.finish();
+    image
+}

@@ -1,0 +1,112 @@
+//! Command-line overrides of a scene file's settings, applied when the scene is loaded and then
+//! validated once, so every command means the same by the same flag.
+
+use super::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET, Scene, build};
+use crate::error::{Error, Result};
+use crate::lightmap::adaptive::Adaptive;
+use std::path::Path;
+
+/// Values that replace the scene file's (None or false: keep the file's).
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    /// Image width (alone, the height follows the scene's aspect ratio).
+    pub width: Option<u32>,
+    /// Image height (alone, the width follows the scene's aspect ratio).
+    pub height: Option<u32>,
+    /// Samples per pixel.
+    pub spp: Option<u32>,
+    /// Seed of both passes.
+    pub seed: Option<u64>,
+    /// PNG exposure (stops).
+    pub exposure: Option<f32>,
+    /// Photons of the light pass.
+    pub photons: Option<u64>,
+    /// Lightmap texel size (m); it changes the layout and so the scene hash.
+    pub texel_size: Option<f32>,
+    /// Adaptive lightmaps even where the scene asks for fixed texels.
+    pub adaptive: bool,
+    /// Adaptive lightmap budget (MB); implies `adaptive`.
+    pub lightmap_budget: Option<f64>,
+    /// Adaptive noise target; implies `adaptive`.
+    pub noise_target: Option<f64>,
+    /// Fixed texels even where the scene asks for adaptive ones.
+    pub fixed_texels: bool,
+}
+
+impl Overrides {
+    /// True when nothing is overridden.
+    fn is_empty(&self) -> bool {
+        let Overrides {
+            width,
+            height,
+            spp,
+            seed,
+            exposure,
+            photons,
+            texel_size,
+            adaptive,
+            lightmap_budget,
+            noise_target,
+            fixed_texels,
+        } = self;
+        width.is_none()
+            && height.is_none()
+            && spp.is_none()
+            && seed.is_none()
+            && exposure.is_none()
+            && photons.is_none()
+            && texel_size.is_none()
+            && !adaptive
+            && lightmap_budget.is_none()
+            && noise_target.is_none()
+            && !fixed_texels
+    }
+
+    /// Applies the overrides (all but the texel size, which the layout is built with) to `scene`.
+    fn apply(&self, scene: &mut Scene) {
+        let s = &mut scene.settings;
+        let aspect = s.height as f64 / s.width as f64;
+        match (self.width, self.height) {
+            (Some(w), Some(h)) => (s.width, s.height) = (w, h),
+            (Some(w), None) => {
+                (s.width, s.height) = (w, ((w as f64 * aspect).round() as u32).max(1))
+            }
+            (None, Some(h)) => {
+                (s.width, s.height) = (((h as f64 / aspect).round() as u32).max(1), h)
+            }
+            (None, None) => {}
+        }
+        s.spp = self.spp.unwrap_or(s.spp);
+        s.seed = self.seed.unwrap_or(s.seed);
+        s.exposure = self.exposure.unwrap_or(s.exposure);
+        scene.light.photons = self.photons.unwrap_or(scene.light.photons);
+        if self.fixed_texels {
+            scene.light.adaptive = None;
+            return;
+        }
+        let wanted = self.adaptive || self.lightmap_budget.is_some() || self.noise_target.is_some();
+        let current = scene.light.adaptive;
+        if wanted || current.is_some() {
+            let mb = current.map_or(DEFAULT_BUDGET_MB, |a| {
+                a.budget_bytes as f64 / (1 << 20) as f64
+            });
+            let noise = current.map_or(DEFAULT_NOISE_TARGET, |a| a.noise_target);
+            scene.light.adaptive = Some(Adaptive::from_mb(
+                self.lightmap_budget.unwrap_or(mb),
+                self.noise_target.unwrap_or(noise),
+            ));
+        }
+    }
+}
+
+/// Reads and builds the scene at `path` with `overrides`, and validates the result.
+pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scene> {
+    let mut scene = build::load_with(path, overrides.texel_size)?;
+    if overrides.is_empty() {
+        return Ok(scene);
+    }
+    overrides.apply(&mut scene);
+    let checked = scene.settings.validate().and(scene.light.validate());
+    checked.map_err(|m| Error::input(path, format!("{m} (after command-line overrides)")))?;
+    Ok(scene)
+}
