@@ -1,6 +1,8 @@
 //! The camera: film coordinates to primary rays, by DESIGN.md's pixel grid; a pinhole, or a
 //! thin lens (depth of field) when its aperture is not zero.
 
+use super::build::checks::{self, Checked};
+use super::file::CameraFile;
 use glam::Vec3A;
 use obvhs::ray::Ray;
 
@@ -58,6 +60,52 @@ impl Camera {
             lens_radius: 0.0,
             focus_distance: 1.0,
         })
+    }
+
+    /// The camera that `[camera]` describes, every field checked.
+    pub(super) fn from_file(c: &CameraFile) -> Checked<Camera> {
+        let thin_lens = match c.model.as_str() {
+            "pinhole" => false,
+            "thin_lens" => true,
+            other => {
+                return Err(format!(
+                    "camera.model: expected \"pinhole\" or \"thin_lens\", got {other:?}"
+                ));
+            }
+        };
+        if !thin_lens && (c.aperture.is_some() || c.focus_distance.is_some()) {
+            return Err(
+                "camera.aperture and camera.focus_distance need model = \"thin_lens\"".into(),
+            );
+        }
+        let position = checks::finite("camera.position", c.position)?;
+        let look_at = checks::finite("camera.look_at", c.look_at)?;
+        let up = checks::direction("camera.up", c.up)?;
+        if !(c.fov.is_finite() && c.fov > 0.0 && c.fov < 180.0) {
+            return Err(format!(
+                "camera.fov: expected a full horizontal field of view in (0, 180) degrees, got {}",
+                c.fov
+            ));
+        }
+        if (look_at - position).length_squared() == 0.0 {
+            return Err("camera.look_at: must differ from camera.position".into());
+        }
+        let camera = Camera::look_at(position, look_at, up, c.fov)
+            .ok_or_else(|| "camera.up: must not be parallel to the view direction".to_string())?;
+        if !thin_lens {
+            return Ok(camera);
+        }
+        let aperture = c.aperture.unwrap_or(0.0);
+        if !(aperture.is_finite() && aperture >= 0.0) {
+            return Err(format!(
+                "camera.aperture: expected a lens radius >= 0 in metres, got {aperture}"
+            ));
+        }
+        let focus = match c.focus_distance {
+            Some(f) => checks::positive("camera.focus_distance", f)?,
+            None => (look_at - position).dot(camera.forward),
+        };
+        Ok(camera.with_lens(aperture, focus))
     }
 
     /// The same camera with a thin lens of `radius` (m) focused at `focus_distance` (m).

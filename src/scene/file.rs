@@ -598,6 +598,19 @@ pub struct MotionFile {
 }
 
 impl ShapeFile {
+    /// The name of the shape's material.
+    pub(super) fn material(&self) -> &str {
+        match self {
+            ShapeFile::Sphere(s) => &s.material,
+            ShapeFile::Quad(s) => &s.material,
+            ShapeFile::Plane(s) => &s.material,
+            ShapeFile::Box(s) => &s.material,
+            ShapeFile::Cylinder(s) => &s.material,
+            ShapeFile::Mesh(s) => &s.material,
+            ShapeFile::Sdf(s) => &s.material,
+        }
+    }
+
     /// The shape's motion, if it moves.
     pub fn motion(&self) -> Option<&MotionFile> {
         match self {

@@ -1,0 +1,395 @@
+//! Scene file -> Scene: parse the TOML, check every field, place meshes, build the BVH.
+
+pub(super) mod checks;
+mod lights;
+mod sdf;
+mod shapes;
+
+use super::file::{LightmapFile, RenderFile, SceneFile};
+use super::{Camera, Light, LightSettings, Material, RenderSettings, Scene};
+use crate::accel::{Accel, Motion, PrimInfo};
+use crate::error::{Error, Result};
+use crate::geometry::{Plane, Quad, Shape, Sphere};
+use crate::lightmap::Layout;
+use crate::lightmap::adaptive::Adaptive;
+use checks::Checked;
+use glam::Vec3A;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Default lightmap texel size: the bounded geometry's diagonal over this.
+const DEFAULT_TEXELS_PER_DIAGONAL: f32 = 1500.0;
+
+/// Most texels a scene's lightmaps may have (about 40 bytes each while rendering).
+const MAX_TEXELS: usize = 6 << 20;
+
+/// Reads and builds the scene at `path`.
+pub fn load(path: &Path) -> Result<Scene> {
+    load_with(path, None)
+}
+
+/// Reads and builds the scene at `path`, with `texel_size` (m) replacing `lightmap.texel_size`.
+pub fn load_with(path: &Path, texel_size: Option<f32>) -> Result<Scene> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::input(path, format!("cannot read scene file: {e}")))?;
+    parse_with(&text, path, texel_size)
+}
+
+/// Builds a scene from TOML `text`; `path` names it in messages and anchors relative mesh paths.
+pub fn parse(text: &str, path: &Path) -> Result<Scene> {
+    parse_with(text, path, None)
+}
+
+/// `parse`, with `texel_size` (m) replacing `lightmap.texel_size`.
+pub fn parse_with(text: &str, path: &Path, texel_size: Option<f32>) -> Result<Scene> {
+    let mut file: SceneFile = toml::from_str(text).map_err(|e| toml_error(text, path, e))?;
+    if texel_size.is_some() {
+        file.lightmap.texel_size = texel_size;
+    }
+    Builder::new(path)
+        .scene(file)
+        .map_err(|m| Error::input(path, m))
+}
+
+/// A TOML error in `text` as `field: line L, column C: message`.
+fn toml_error(text: &str, path: &Path, e: toml::de::Error) -> Error {
+    // a type error inside a tagged entry comes without its key: find it with a second pass
+    let (field, e) = match super::file::locate(text) {
+        Some((field, precise)) => (format!("{field}: "), precise),
+        None => (String::new(), e),
+    };
+    let (line, col) = e.span().map_or((1, 1), |s| line_col(text, s.start));
+    let message = e
+        .message()
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .trim()
+        .to_string();
+    Error::input(path, format!("{field}line {line}, column {col}: {message}"))
+}
+
+/// Line and column (both from 1, the column in characters) of byte `offset` of `text`.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Assembles a Scene from a scene file's parts, checking each as it goes.
+struct Builder<'a> {
+    /// Folder that relative mesh paths start from.
+    dir: &'a Path,
+    /// Named materials first, then one emitter per area light.
+    materials: Vec<Material>,
+    /// Material name -> index into `materials`.
+    names: BTreeMap<String, u32>,
+    /// Lights, in file order.
+    lights: Vec<Light>,
+    /// Every primitive with its material and object.
+    prims: Vec<(Shape, PrimInfo)>,
+    /// Per-vertex normals of mesh triangles (`PrimInfo::normals` indexes this).
+    normals: Vec<[Vec3A; 3]>,
+    /// (object, motion) of each moving object.
+    motions: Vec<(u32, Motion)>,
+    /// Notes for the user.
+    warnings: Vec<String>,
+}
+
+impl<'a> Builder<'a> {
+    /// An empty builder for the scene file at `path`.
+    fn new(path: &'a Path) -> Self {
+        Builder {
+            dir: path.parent().unwrap_or(Path::new(".")),
+            materials: Vec::new(),
+            names: BTreeMap::new(),
+            lights: Vec::new(),
+            prims: Vec::new(),
+            normals: Vec::new(),
+            motions: Vec::new(),
+            warnings: Vec::new(),
+        }
+    }
+
+    /// The scene `file` describes.
+    fn scene(mut self, file: SceneFile) -> Checked<Scene> {
+        let settings = render_settings(&file.render)?;
+        let camera = Camera::from_file(&file.camera)?;
+        for (name, m) in &file.materials {
+            let m = Material::from_file(&format!("materials.{name}"), m)?;
+            self.names.insert(name.clone(), self.materials.len() as u32);
+            self.materials.push(m);
+        }
+        for (i, s) in file.shapes.iter().enumerate() {
+            self.shape(&format!("shapes[{i}]"), i as u32, s)?;
+        }
+        for (i, l) in file.lights.iter().enumerate() {
+            self.light(&format!("lights[{i}]"), (file.shapes.len() + i) as u32, l)?;
+        }
+        if self.lights.is_empty() {
+            self.warnings
+                .push("the scene has no lights: the image will be black".into());
+        }
+        let light = light_settings(&file.lightmap)?;
+        let bounds = self
+            .prims
+            .iter()
+            .filter_map(|p| p.0.aabb())
+            .reduce(|a, b| a.union(&b));
+        let diagonal = bounds.map_or(1.0, |b| b.diagonal().length().max(1e-3));
+        let texel_size = match file.lightmap.texel_size {
+            Some(t) => checks::positive("lightmap.texel_size", t)?,
+            None => diagonal / DEFAULT_TEXELS_PER_DIAGONAL,
+        };
+        let centre = bounds.map_or(Vec3A::ZERO, |b| b.center());
+        let region = |plane: &Plane| plane_region(plane, centre, 4.0 * diagonal);
+        let (layout, warning) =
+            lightmap_layout(&mut self.prims, &self.materials, texel_size, region)?;
+        self.warnings.extend(warning);
+        let targets = specular_targets(&self.prims, &self.materials, &self.motions, region);
+        // a shutter of zero length shows every object at its shutter-open pose
+        let motion_blur = shutter_open(file.camera.shutter)? && !self.motions.is_empty();
+        let motions = if motion_blur {
+            std::mem::take(&mut self.motions)
+        } else {
+            Vec::new()
+        };
+        let hash = scene_hash(
+            &self.prims,
+            &self.materials,
+            &self.lights,
+            &layout,
+            &light,
+            &motions,
+        );
+        let spectral = self
+            .prims
+            .iter()
+            .any(|p| self.materials[p.1.material as usize].is_dispersive());
+        Ok(Scene {
+            camera,
+            settings,
+            materials: self.materials,
+            lights: self.lights,
+            accel: Accel::build(self.prims, self.normals, &motions),
+            warnings: self.warnings,
+            light,
+            targets,
+            layout,
+            hash,
+            spectral,
+            motion_blur,
+        })
+    }
+
+    /// The index of material `name`, used by the entry at `path`.
+    fn material_id(&self, path: &str, name: &str) -> Checked<u32> {
+        self.names.get(name).copied().ok_or_else(|| {
+            let known: Vec<&str> = self.names.keys().map(String::as_str).collect();
+            format!(
+                "{path}.material: unknown material {name:?} (defined: {})",
+                if known.is_empty() {
+                    "none".into()
+                } else {
+                    known.join(", ")
+                }
+            )
+        })
+    }
+
+    /// Adds one primitive of object `object` with material `material`.
+    fn push(&mut self, shape: Shape, material: u32, object: u32) {
+        self.prims.push((shape, PrimInfo::new(material, object)));
+    }
+}
+
+/// `[render]`, checked.
+fn render_settings(r: &RenderFile) -> Checked<RenderSettings> {
+    let settings = RenderSettings {
+        width: r.width,
+        height: r.height,
+        spp: r.spp,
+        max_depth: r.max_depth,
+        threshold: r.threshold,
+        seed: r.seed,
+        exposure: r.exposure,
+    };
+    settings.validate()?;
+    Ok(settings)
+}
+
+/// The light pass settings of `[lightmap]`, checked.
+fn light_settings(l: &LightmapFile) -> Checked<LightSettings> {
+    let light = LightSettings {
+        photons: l.photons,
+        max_depth: l.max_depth,
+        adaptive: l
+            .adaptive
+            .then(|| Adaptive::from_mb(l.budget_mb, l.noise_target)),
+    };
+    light.validate()?;
+    Ok(light)
+}
+
+/// True when the shutter `[open, close]` (default `[0, 0]`) stays open for a while.
+fn shutter_open(shutter: Option<[f32; 2]>) -> Checked<bool> {
+    let shutter = shutter.unwrap_or([0.0, 0.0]);
+    if !(shutter[0].is_finite() && shutter[1].is_finite() && shutter[0] <= shutter[1]) {
+        return Err(format!(
+            "camera.shutter: expected [open, close] seconds with open <= close, got {shutter:?}"
+        ));
+    }
+    Ok(shutter[1] > shutter[0])
+}
+
+/// The patches of the diffuse surfaces at `texel_size`, or coarser where that needs more than
+/// `MAX_TEXELS` texels (then with a warning saying so); `region` bounds infinite planes.
+fn lightmap_layout(
+    prims: &mut [(Shape, PrimInfo)],
+    materials: &[Material],
+    texel_size: f32,
+    region: impl Fn(&Plane) -> Quad + Copy,
+) -> Checked<(Layout, Option<String>)> {
+    let build = |prims: &mut [(Shape, PrimInfo)], size: f32| {
+        Layout::build(
+            prims,
+            |m| matches!(materials[m as usize], Material::Diffuse { .. }),
+            size,
+            region,
+        )
+    };
+    let mut layout = build(prims, texel_size);
+    if layout.texels() <= MAX_TEXELS {
+        return Ok((layout, None));
+    }
+    // coarsen to the budget: texel count scales with 1 / size^2 (less where sides clamp)
+    let mut size = texel_size * (layout.texels() as f32 / MAX_TEXELS as f32).sqrt();
+    for _ in 0..64 {
+        layout = build(prims, size);
+        if layout.texels() <= MAX_TEXELS {
+            break;
+        }
+        size *= 1.25;
+    }
+    if layout.texels() > MAX_TEXELS {
+        // every patch keeps at least one texel: too many diffuse triangles or shapes
+        return Err(format!(
+            "the diffuse surfaces need {} lightmap texels even at their coarsest; at most {MAX_TEXELS} fit",
+            layout.texels()
+        ));
+    }
+    let warning = format!(
+        "lightmap.texel_size {texel_size:.4} m would need more than {MAX_TEXELS} texels: using {:.4} m",
+        layout.texel_size
+    );
+    Ok((layout, Some(warning)))
+}
+
+/// The square region (side `side`, centred on `centre`'s projection) that stands for an
+/// infinite plane in the lightmap.
+fn plane_region(plane: &Plane, centre: Vec3A, side: f32) -> Quad {
+    let n = plane.normal;
+    let c = centre - (centre - plane.point).dot(n) * n;
+    let (t1, t2) = (
+        crate::sampling::to_frame(n, Vec3A::X),
+        crate::sampling::to_frame(n, Vec3A::Y),
+    );
+    Quad {
+        origin: c - 0.5 * side * (t1 + t2),
+        edge_u: side * t1,
+        edge_v: side * t2,
+    }
+}
+
+/// A bounding sphere for each object with a specular material (exact for static spheres;
+/// over the whole shutter for moving objects).
+/// (Infinite planes are bounded by their lightmap region, `region`.)
+fn specular_targets(
+    prims: &[(Shape, PrimInfo)],
+    materials: &[Material],
+    motions: &[(u32, Motion)],
+    region: impl Fn(&Plane) -> Quad,
+) -> Vec<Sphere> {
+    let mut targets = Vec::new();
+    for run in crate::accel::object_runs(prims) {
+        let (i, end) = (run.start, run.end);
+        let object = prims[i].1.object;
+        if materials[prims[i].1.material as usize].is_specular() {
+            let target = match prims[i].0 {
+                Shape::Sphere(s) if !motions.iter().any(|(o, _)| *o == object) => Some(s),
+                Shape::Plane(p) => {
+                    let q = region(&p);
+                    Some(Sphere {
+                        center: q.origin + 0.5 * (q.edge_u + q.edge_v),
+                        radius: 0.5 * (q.edge_u + q.edge_v).length(),
+                    })
+                }
+                _ => prims[i..end]
+                    .iter()
+                    .filter_map(|p| p.0.aabb())
+                    .reduce(|a, b| a.union(&b))
+                    .map(|b| match motions.iter().find(|(o, _)| *o == object) {
+                        Some((_, m)) => m.swept(&b),
+                        None => b,
+                    })
+                    .map(|b| Sphere {
+                        center: b.center(),
+                        radius: 0.5 * b.diagonal().length() * (1.0 + 1e-5),
+                    }),
+            };
+            targets.extend(target);
+        }
+    }
+    targets
+}
+
+/// FNV-1a over the text it is fed.
+struct Fnv(u64);
+
+impl std::fmt::Write for Fnv {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        for b in s.bytes() {
+            self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        Ok(())
+    }
+}
+
+/// Hash of what a lightmap depends on: every primitive, material, light, the layout, the
+/// photons' depth cap and the motions.
+fn scene_hash(
+    prims: &[(Shape, PrimInfo)],
+    materials: &[Material],
+    lights: &[Light],
+    layout: &Layout,
+    light: &LightSettings,
+    motions: &[(u32, Motion)],
+) -> u64 {
+    use std::fmt::Write;
+    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    for (shape, info) in prims {
+        let _ = write!(h, "{shape:?}{}", info.material);
+    }
+    let _ = write!(
+        h,
+        "{materials:?}{lights:?}{}{}{motions:?}",
+        layout.texel_size, light.max_depth
+    );
+    for p in &layout.patches {
+        let _ = write!(h, "{:?}", p.mapping);
+    }
+    h.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_and_column_count_from_one() {
+        assert_eq!(line_col("a\nbc\nd", 0), (1, 1));
+        assert_eq!(line_col("a\nbc\nd", 3), (2, 2));
+        assert_eq!(line_col("a\nbc\nd", 5), (3, 1));
+    }
+}

@@ -1,0 +1,161 @@
+//! `Builder::shape`: each kind of `[[shapes]]` entry to primitives, and its motion.
+
+use super::Builder;
+use super::checks::{self, Checked};
+use super::sdf;
+use crate::accel::{Motion, NO_NORMALS, PrimInfo};
+use crate::geometry::{Cylinder, OrientedBox, Plane, SdfTree, Shape, Sphere};
+use crate::scene::file::{self as f, MotionFile, ShapeFile};
+use crate::scene::{Material, load_obj, placement};
+use glam::Vec3A;
+
+impl Builder<'_> {
+    /// Adds shape `s` as object `object`, with its motion; `path` names it in messages.
+    pub(super) fn shape(&mut self, path: &str, object: u32, s: &ShapeFile) -> Checked<()> {
+        self.geometry(path, object, s)?;
+        match s.motion() {
+            Some(m) => self.motion(path, object, m),
+            None => Ok(()),
+        }
+    }
+
+    /// Adds the primitives of shape `s`.
+    fn geometry(&mut self, path: &str, object: u32, s: &ShapeFile) -> Checked<()> {
+        let field = |f: &str| format!("{path}.{f}");
+        let m = self.material_id(path, s.material())?;
+        let shape = match s {
+            ShapeFile::Sphere(f::SphereShape { center, radius, .. }) => Shape::Sphere(Sphere {
+                center: checks::finite(&field("center"), *center)?,
+                radius: checks::positive(&field("radius"), *radius)?,
+            }),
+            ShapeFile::Quad(f::QuadShape {
+                origin,
+                edge_u,
+                edge_v,
+                ..
+            }) => Shape::Quad(checks::quad(path, *origin, *edge_u, *edge_v)?),
+            ShapeFile::Plane(f::PlaneShape { point, normal, .. }) => Shape::Plane(Plane {
+                point: checks::finite(&field("point"), *point)?,
+                normal: checks::direction(&field("normal"), *normal)?,
+            }),
+            ShapeFile::Box(f::BoxShape {
+                center,
+                size,
+                rotate,
+                ..
+            }) => {
+                let half = checks::positive3(&field("size"), *size)? * 0.5;
+                Shape::Box(OrientedBox {
+                    center: checks::finite(&field("center"), *center)?,
+                    half,
+                    rotation: checks::rotation(&field("rotate"), *rotate)?,
+                })
+            }
+            ShapeFile::Cylinder(f::CylinderShape {
+                base,
+                axis,
+                radius,
+                height,
+                ..
+            }) => Shape::Cylinder(Cylinder {
+                base: checks::finite(&field("base"), *base)?,
+                axis: checks::direction(&field("axis"), *axis)?,
+                radius: checks::positive(&field("radius"), *radius)?,
+                height: checks::positive(&field("height"), *height)?,
+            }),
+            ShapeFile::Sdf(f::SdfShape { sdf, .. }) => Shape::Sdf(self.sdf(path, m, sdf)?),
+            ShapeFile::Mesh(mesh) => return self.mesh(path, m, object, mesh),
+        };
+        self.push(shape, m, object);
+        Ok(())
+    }
+
+    /// The compiled distance field of an sdf shape with material `m`; warns when it is
+    /// unbounded where that loses its caustics.
+    fn sdf(&mut self, path: &str, m: u32, sdf: &f::SdfFile) -> Checked<&'static SdfTree> {
+        let tree = sdf::compile(&format!("{path}.sdf"), sdf)?;
+        if tree.bounds.is_none() && matches!(self.materials[m as usize], Material::Diffuse { .. }) {
+            self.warnings.push(format!("{path}: an unbounded diffuse distance field has no lightmap chart: no caustics land on it"));
+        }
+        if tree.bounds.is_none() && self.materials[m as usize].is_specular() {
+            self.warnings.push(format!("{path}: an unbounded glass or mirror distance field is no photon target: it casts no caustics"));
+        }
+        // trees are small and live for the whole run; leaking them keeps Shape plain data
+        Ok(Box::leak(Box::new(tree)))
+    }
+
+    /// Adds the triangles of a mesh with material `m`, placed in the world.
+    fn mesh(&mut self, path: &str, m: u32, object: u32, shape: &f::MeshShape) -> Checked<()> {
+        let field = |f: &str| format!("{path}.{f}");
+        let scale = checks::non_zero3(&field("scale"), shape.scale)?;
+        checks::finite(&field("rotate"), shape.rotate)?;
+        let to_world = placement(
+            scale,
+            Vec3A::from(shape.rotate),
+            checks::finite(&field("translate"), shape.translate)?,
+        );
+        let file = &shape.file;
+        let mesh = load_obj(&self.dir.join(file), to_world)
+            .map_err(|e| format!("{}: {e}", field("file")))?;
+        if mesh.degenerate > 0 {
+            self.warnings.push(format!(
+                "{}: skipped {} degenerate triangles of {file}",
+                field("file"),
+                mesh.degenerate
+            ));
+        }
+        let first_normal = self.normals.len() as u32;
+        for (k, tri) in mesh.triangles.into_iter().enumerate() {
+            let normals = if mesh.normals.is_some() {
+                first_normal + k as u32
+            } else {
+                NO_NORMALS
+            };
+            self.prims.push((
+                Shape::Triangle(tri),
+                PrimInfo {
+                    normals,
+                    ..PrimInfo::new(m, object)
+                },
+            ));
+        }
+        self.normals.extend(mesh.normals.unwrap_or_default());
+        Ok(())
+    }
+
+    /// Records the rigid motion `m` of object `object` (whose primitives are all added) about
+    /// its bounding-box centre.
+    fn motion(&mut self, path: &str, object: u32, m: &MotionFile) -> Checked<()> {
+        let field = |f: &str| format!("{path}.{f}");
+        let bounds = self
+            .prims
+            .iter()
+            .filter(|p| p.1.object == object)
+            .map(|p| p.0.aabb())
+            .collect::<Option<Vec<_>>>();
+        let Some(bounds) = bounds.and_then(|b| b.into_iter().reduce(|a, b| a.union(&b))) else {
+            return Err(format!(
+                "{}: an infinite plane cannot move",
+                field("motion")
+            ));
+        };
+        let translate = checks::finite(&field("motion.translate"), m.translate)?;
+        let turn = Vec3A::from(m.rotate).length();
+        if turn >= 180.0 {
+            return Err(format!(
+                "{}: expected less than 180 degrees of rotation over the shutter, got {turn:.1}",
+                field("motion.rotate")
+            ));
+        }
+        let rotation = checks::rotation(&field("motion.rotate"), m.rotate)?;
+        self.motions.push((
+            object,
+            Motion {
+                pivot: bounds.center(),
+                translate,
+                rotation,
+            },
+        ));
+        Ok(())
+    }
+}
