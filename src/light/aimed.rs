@@ -2,7 +2,8 @@
 //! and area lights, discs across the beam for directional lights. The light pass's emission.
 
 use super::Light;
-use crate::geometry::{Sphere, offset_origin};
+use crate::accel::{Motion, PrimInfo};
+use crate::geometry::{Plane, Quad, Shape, Sphere, offset_origin};
 use crate::sampling::{to_frame, uniform_sphere};
 use glam::Vec3A;
 use obvhs::ray::Ray;
@@ -120,6 +121,48 @@ impl Light {
         };
         [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k]
     }
+}
+
+/// Where photons are aimed: a bounding sphere for each object with a specular material
+/// (exact for static spheres; over the whole shutter for moving objects; infinite planes are
+/// bounded by their lightmap region, `region`).
+pub fn specular_targets(
+    prims: &[(Shape, PrimInfo)],
+    is_specular: impl Fn(u32) -> bool,
+    motions: &[(u32, Motion)],
+    region: impl Fn(&Plane) -> Quad,
+) -> Vec<Sphere> {
+    let mut targets = Vec::new();
+    for run in crate::accel::object_runs(prims) {
+        let (i, end) = (run.start, run.end);
+        let object = prims[i].1.object;
+        if is_specular(prims[i].1.material) {
+            let target = match prims[i].0 {
+                Shape::Sphere(s) if !motions.iter().any(|(o, _)| *o == object) => Some(s),
+                Shape::Plane(p) => {
+                    let q = region(&p);
+                    Some(Sphere {
+                        center: q.origin + 0.5 * (q.edge_u + q.edge_v),
+                        radius: 0.5 * (q.edge_u + q.edge_v).length(),
+                    })
+                }
+                _ => prims[i..end]
+                    .iter()
+                    .filter_map(|p| p.0.aabb())
+                    .reduce(|a, b| a.union(&b))
+                    .map(|b| match motions.iter().find(|(o, _)| *o == object) {
+                        Some((_, m)) => m.swept(&b),
+                        None => b,
+                    })
+                    .map(|b| Sphere {
+                        center: b.center(),
+                        radius: 0.5 * b.diagonal().length() * (1.0 + 1e-5),
+                    }),
+            };
+            targets.extend(target);
+        }
+    }
+    targets
 }
 
 /// Solid angle (sr) and `1 - cos` of the half-angle of the cone from `x` around `s`

@@ -7,6 +7,8 @@ mod aimed;
 mod emission;
 mod incident;
 
+pub use aimed::specular_targets;
+
 use crate::geometry::{Quad, Sphere};
 use glam::Vec3A;
 

@@ -152,6 +152,45 @@ pub struct Layout {
 const CUBE_FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
 
 impl Layout {
+    /// `build`, coarser where `texel_size` would need more than `max_texels` texels (then
+    /// with a warning saying so).
+    pub fn build_within(
+        prims: &mut [(Shape, PrimInfo)],
+        is_diffuse: impl Fn(u32) -> bool + Copy,
+        texel_size: f32,
+        region: impl Fn(&crate::geometry::Plane) -> Quad + Copy,
+        max_texels: usize,
+    ) -> Result<(Layout, Option<String>), String> {
+        let build = |prims: &mut [(Shape, PrimInfo)], size: f32| {
+            Layout::build(prims, is_diffuse, size, region)
+        };
+        let mut layout = build(prims, texel_size);
+        if layout.texels() <= max_texels {
+            return Ok((layout, None));
+        }
+        // coarsen to the budget: texel count scales with 1 / size^2 (less where sides clamp)
+        let mut size = texel_size * (layout.texels() as f32 / max_texels as f32).sqrt();
+        for _ in 0..64 {
+            layout = build(prims, size);
+            if layout.texels() <= max_texels {
+                break;
+            }
+            size *= 1.25;
+        }
+        if layout.texels() > max_texels {
+            // every patch keeps at least one texel: too many diffuse triangles or shapes
+            return Err(format!(
+                "the diffuse surfaces need {} lightmap texels even at their coarsest; at most {max_texels} fit",
+                layout.texels()
+            ));
+        }
+        let warning = format!(
+            "lightmap.texel_size {texel_size:.4} m would need more than {max_texels} texels: using {:.4} m",
+            layout.texel_size
+        );
+        Ok((layout, Some(warning)))
+    }
+
     /// Patches for the diffuse primitives of `prims` (grouped by object, in order), with
     /// texels about `texel_size` on a side; sets each primitive's `patch` and `local`.
     /// `is_diffuse` tells which materials receive lightmaps; `plane_region` bounds planes.

@@ -4,12 +4,14 @@
 
 pub mod adaptive;
 mod files;
+mod hash;
 pub mod inspect;
 mod layout;
 pub mod quadtree;
 mod store;
 
 pub use files::{merge_files, read_for};
+pub use hash::SceneHash;
 pub use layout::{Layout, Mapping, Patch, padded_size};
 pub use store::{Header, PatchMeta, StoredPatch, read, write, write_patches};
 

@@ -1,0 +1,41 @@
+//! The scene hash: what a lightmap depends on, so a stored one is refused for another scene.
+
+use super::Layout;
+
+/// FNV-1a over the text of what a lightmap depends on.
+pub struct SceneHash(u64);
+
+impl std::fmt::Write for SceneHash {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        for b in s.bytes() {
+            self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        Ok(())
+    }
+}
+
+impl SceneHash {
+    /// The hash of nothing yet.
+    pub fn new() -> Self {
+        SceneHash(0xcbf2_9ce4_8422_2325)
+    }
+
+    /// Feeds the text of `item` (its `Debug` or `Display` form, as formatted).
+    pub fn add(&mut self, item: std::fmt::Arguments) {
+        let _ = std::fmt::Write::write_fmt(self, item);
+    }
+
+    /// Feeds the patches' mappings of `layout` and returns the hash.
+    pub fn of_layout(mut self, layout: &Layout) -> u64 {
+        for p in &layout.patches {
+            self.add(format_args!("{:?}", p.mapping));
+        }
+        self.0
+    }
+}
+
+impl Default for SceneHash {
+    fn default() -> Self {
+        Self::new()
+    }
+}
