@@ -1,12 +1,12 @@
 //! Side-by-side comparison of forward-only, two-pass and a reference: the images, difference
 //! heat maps with colour scales, metrics, and a self-contained HTML page with a wipe slider.
 
-use crate::aov::{self, HitKind};
 use crate::error::{Error, Result};
 use crate::false_colour::{linear_colour, with_colour_bar};
 use crate::image_io::{self, Image};
 use crate::light_pass::LightPassOptions;
 use crate::metrics::{Metrics, compare};
+use crate::reference::images::{self, Paths};
 use crate::scene::Scene;
 use serde::Serialize;
 use std::path::Path;
@@ -51,36 +51,15 @@ pub struct Comparison {
 pub fn run(scene: &Scene, opts: &CompareOptions, log: &dyn Fn(&str)) -> Result<Comparison> {
     let s = &scene.settings;
     let no = &|| {};
-    let (reference, reference_how) = match &opts.reference {
-        Some(r) if (r.width, r.height) != (s.width, s.height) => {
-            return Err(Error::Input(format!(
-                "reference is {}x{}, the scene renders {}x{}",
-                r.width, r.height, s.width, s.height
-            )));
-        }
-        Some(r) => (r.clone(), "given".to_string()),
-        None => {
-            log(&format!(
-                "reference: light tracing {} photons",
-                opts.reference_photons
-            ));
-            (
-                crate::reference::light_trace(
-                    scene,
-                    opts.reference_photons,
-                    s.seed ^ 0x5eed,
-                    u32::MAX,
-                    no,
-                ),
-                format!("light tracing, {} photons", opts.reference_photons),
-            )
-        }
-    };
-    let mask: Vec<bool> = aov::render(scene)
-        .kind
-        .iter()
-        .map(|k| *k == HitKind::Diffuse)
-        .collect();
+    let (reference, reference_how) = images::reference(
+        scene,
+        opts.reference.as_ref(),
+        "reference",
+        opts.reference_photons,
+        Paths::All,
+        log,
+    )?;
+    let mask = images::diffuse_mask(scene);
     let judge = |img: &Image, seconds: f64| MethodMetrics {
         seconds,
         all: compare(img, &reference, None),

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Renders every scene in scenes/ small, in every mode, with one arvo binary, into DIR: two-pass
 # with fixed and adaptive texels, forward-only, light tracing, path tracing, `light` (fixed and
-# adaptive, whole and as two merged shards) then `render --lightmaps`, `inspect --json`, AOVs and
-# `compare`'s images. Run it with the binaries from before and after a change and `diff -r` the
+# adaptive, whole and as two merged shards) then `render --lightmaps`, `inspect --json`, AOVs,
+# `compare`'s images and one rung of every `sweep` curve (errors, budgets, references). Run it with the binaries from before and after a change and `diff -r` the
 # two folders: a change that claims no change of behaviour must leave every file identical.
 #
 #   tools/render_modes.sh target/release/arvo /tmp/after
@@ -50,4 +50,16 @@ for scene in scenes/*.toml; do
   "$bin" compare "$scene" --out "$d/compare" --width 32 --photons 20000 --reference-photons 40000 --quiet
   rm "$d/compare/metrics.json" "$d/compare/index.html" # they hold timings
 done
+# one rung of every sweep curve; timings (and the times to error computed from them) dropped
+"$bin" sweep scenes/ring.toml --out "$out/sweep" --width 40 --max-seconds 0 --reference-photons 200000 --quiet
+python3 - "$out/sweep" <<'PY'
+import json, os, sys
+d = json.load(open(os.path.join(sys.argv[1], "sweep.json")))
+for r in d["runs"]:
+    r.pop("seconds")
+for k in ("time_to_error", "caustic_time_to_error", "reference_seconds"):
+    d.pop(k)
+json.dump(d, open(os.path.join(sys.argv[1], "sweep_untimed.json"), "w"), sort_keys=True, indent=1)
+PY
+rm "$out"/sweep/sweep.{json,csv} "$out"/sweep/chart*
 echo "wrote $(find "$out" -type f | wc -l) files to $out"

@@ -9,6 +9,7 @@
 //!   It never finds a point or directional light's caustic (light through glass or off a mirror
 //!   onto a diffuse surface), and finds area lights' caustics only by chance, slowly.
 
+pub mod images;
 mod light_tracer;
 mod path_tracer;
 

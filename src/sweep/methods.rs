@@ -1,0 +1,83 @@
+//! The methods a sweep times, as data: each knows its curve's name, its first budget and
+//! unit, and how to render at a budget.
+
+use crate::error::Result;
+use crate::image_io::Image;
+use crate::light_pass::LightPassOptions;
+use crate::reference::{light_trace, path_trace};
+use crate::render::{Silent, two_pass};
+use crate::scene::Scene;
+
+/// One curve of a sweep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Two-pass with fixed texels of this size (m, as the scene got it).
+    FixedTexels(f32),
+    /// Two-pass with adaptive texels.
+    Adaptive,
+    /// Plain raytracing: no lightmap.
+    ForwardOnly,
+    /// Light tracing (the reference integrator whose error is the common target).
+    LightTracing,
+    /// Path tracing with next-event estimation.
+    PathTracing,
+}
+
+impl Method {
+    /// The curve's name, e.g. `two-pass (texel 7.10 mm)`.
+    pub fn name(&self) -> String {
+        match self {
+            Method::FixedTexels(size) => format!("two-pass (texel {:.2} mm)", size * 1000.0),
+            Method::Adaptive => "two-pass (adaptive)".into(),
+            Method::ForwardOnly => "forward-only".into(),
+            Method::LightTracing => "light tracing".into(),
+            Method::PathTracing => "path tracing".into(),
+        }
+    }
+
+    /// True for the two-pass curves.
+    pub fn is_two_pass(&self) -> bool {
+        matches!(self, Method::FixedTexels(_) | Method::Adaptive)
+    }
+
+    /// The budget of the curve's first run.
+    pub fn first_budget(&self) -> u64 {
+        match self {
+            Method::FixedTexels(_) | Method::Adaptive => 10_000,
+            Method::LightTracing => 100_000,
+            Method::ForwardOnly | Method::PathTracing => 1,
+        }
+    }
+
+    /// What the budget counts.
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Method::ForwardOnly | Method::PathTracing => "spp",
+            _ => "photons",
+        }
+    }
+
+    /// The image at `budget` from `seed`, and its lightmap's bytes (0 without one). `scene` is
+    /// the method's own (its texels set up for it); forward-only sets its spp.
+    pub fn render(&self, scene: &mut Scene, budget: u64, seed: u64) -> Result<(Image, usize)> {
+        let none = &|| {};
+        Ok(match self {
+            Method::FixedTexels(_) | Method::Adaptive => {
+                let opts = LightPassOptions {
+                    photons: budget,
+                    seed,
+                    shard: (0, 1),
+                };
+                let r = two_pass(scene, &opts, &Silent)?;
+                let layout = &r.lighting.as_ref().expect("two-pass lighting").layout;
+                (r.image, crate::lightmap::adaptive::bytes(layout))
+            }
+            Method::ForwardOnly => {
+                scene.settings.spp = budget as u32;
+                (crate::eye_pass::render(scene, None, none), 0)
+            }
+            Method::LightTracing => (light_trace(scene, budget, seed, u32::MAX, none), 0),
+            Method::PathTracing => (path_trace(scene, budget as u32, seed, none), 0),
+        })
+    }
+}
