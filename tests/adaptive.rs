@@ -8,52 +8,8 @@ use arvo::lightmap::adaptive::{self, Adaptive};
 use arvo::lightmap::quadtree::Quadtree;
 use arvo::lightmap::{Layout, Lightmap};
 use arvo::scene::Scene;
-use common::scene;
+use common::{BALL, floor_scene, scene};
 use std::sync::Arc;
-
-/// A 2 x 2 m floor quad (u along +x from x = -1, v along -z from z = 1) under a point light
-/// 2 m up, with `middle` (shape TOML) between them.
-fn floor_scene(texel: f32, middle: &str, light_y: f32) -> String {
-    format!(
-        r#"
-[lightmap]
-texel_size = {texel}
-[camera]
-position = [0.0, 1.0, 5.0]
-look_at = [0.0, 0.0, 0.0]
-fov = 40.0
-[materials.floor]
-type = "diffuse"
-albedo = [0.5, 0.5, 0.5]
-[materials.air_glass]
-type = "dielectric"
-ior = 1.0
-[materials.mirror]
-type = "mirror"
-reflectance = [0.8, 0.8, 0.8]
-[[shapes]]
-type = "quad"
-material = "floor"
-origin = [-1.0, 0.0, 1.0]
-edge_u = [2.0, 0.0, 0.0]
-edge_v = [0.0, 0.0, -2.0]
-{middle}
-[[lights]]
-type = "point"
-position = [0.0, {light_y}, 0.0]
-intensity = [3.0, 3.0, 3.0]
-"#
-    )
-}
-
-/// An index-1.0 ball: the light passes through unchanged (smooth irradiance I h / r^3).
-const BALL: &str = r#"
-[[shapes]]
-type = "sphere"
-material = "air_glass"
-center = [0.0, 1.0, 0.0]
-radius = 0.5
-"#;
 
 /// The light pass with texels `a` (None: fixed): the layout its lightmap is on, the
 /// lightmap and the ledger.

@@ -85,39 +85,14 @@ fn check_floor(
     n
 }
 
-const PASS_THROUGH: &str = r#"
-[lightmap]
-texel_size = 0.1
-[camera]
-position = [0.0, 1.0, 5.0]
-look_at = [0.0, 0.0, 0.0]
-fov = 40.0
-[materials.floor]
-type = "diffuse"
-albedo = [0.5, 0.5, 0.5]
-[materials.air_glass]
-type = "dielectric"
-ior = 1.0
-[[shapes]]
-type = "quad"
-material = "floor"
-origin = [-1.0, 0.0, 1.0]
-edge_u = [2.0, 0.0, 0.0]
-edge_v = [0.0, 0.0, -2.0]
-[[shapes]]
-type = "sphere"
-material = "air_glass"
-center = [0.0, 1.0, 0.0]
-radius = 0.5
-[[lights]]
-type = "point"
-position = [0.0, 2.0, 0.0]
-intensity = [3.0, 3.0, 3.0]
-"#;
+/// The floor under a point light 2 m up with an index-1.0 ball between them, 0.1 m texels.
+fn pass_through() -> String {
+    common::floor_scene(0.1, common::BALL, 2.0)
+}
 
 #[test]
 fn index_one_sphere_passes_point_light_irradiance_through_texel_by_texel() {
-    let s = scene(PASS_THROUGH);
+    let s = scene(&pass_through());
     let (lm, _) = shoot(&s, 1 << 20, 1, (0, 1));
     // E = I cos(theta) / r^2 = I h / r^3 for the light at height h = 2 above the floor
     let want = |x: f32, z: f32| 3.0 * 2.0 / (x * x + z * z + 4.0).powf(1.5);
@@ -259,7 +234,7 @@ radiance = [2.0, 2.0, 2.0]
     assert_eq!(stored, ledger.deposited);
 
     // a single point light and a single sphere target: every photon carries I * cone solid angle
-    let s = scene(PASS_THROUGH);
+    let s = scene(&pass_through());
     let (lm, ledger) = shoot(&s, 100_000, 4, (0, 1));
     let omega = 2.0 * std::f64::consts::PI * (1.0 - 0.75f64.sqrt());
     let emitted = ledger.emitted[0] as f64 * lm.quantum[0] / lm.photons as f64;
@@ -331,7 +306,7 @@ irradiance = [1.0, 1.0, 1.0]
 
 #[test]
 fn shards_merge_into_exactly_the_single_run() {
-    let s = scene(PASS_THROUGH);
+    let s = scene(&pass_through());
     let photons = 5 * light_pass::BATCH + 123;
     let (whole, _) = shoot(&s, photons, 9, (0, 1));
     let (mut a, _) = shoot(&s, photons, 9, (0, 2));
@@ -347,7 +322,7 @@ fn shards_merge_into_exactly_the_single_run() {
     assert_eq!(d.photons, 2 * photons);
     // a lightmap of another scene is refused
     let (other, _) = shoot(
-        &scene(&PASS_THROUGH.replace("radius = 0.5", "radius = 0.4")),
+        &scene(&pass_through().replace("radius = 0.5", "radius = 0.4")),
         photons,
         9,
         (0, 1),
@@ -357,7 +332,7 @@ fn shards_merge_into_exactly_the_single_run() {
 
 #[test]
 fn stored_and_reloaded_lightmap_renders_a_bit_identical_image() {
-    let s = scene(PASS_THROUGH);
+    let s = scene(&pass_through());
     let (lm, _) = shoot(&s, 200_000, 11, (0, 1));
     let dir = common::temp_dir("store");
     let path = dir.join("lm.exr");
@@ -388,11 +363,11 @@ fn stored_and_reloaded_lightmap_renders_a_bit_identical_image() {
 fn two_pass_fills_the_shadow_of_a_pass_through_sphere_with_the_direct_light() {
     // With index 1.0 the sphere changes nothing: two-pass must equal a render without it
     // (where shadow rays see the light directly) on the floor under the sphere.
-    let with = scene(PASS_THROUGH);
+    let with = scene(&pass_through());
     let (lm, _) = shoot(&with, 1 << 21, 12, (0, 1));
     let e = lm.irradiance(&with.layout.areas);
     let a = common::render_with(&with, e.clone());
-    let without = scene(&PASS_THROUGH.replace(
+    let without = scene(&pass_through().replace(
         "material = \"air_glass\"\ncenter = [0.0, 1.0, 0.0]\nradius = 0.5",
         "material = \"floor\"\ncenter = [0.0, -5.0, 0.0]\nradius = 0.1",
     ));
@@ -423,7 +398,7 @@ fn two_pass_fills_the_shadow_of_a_pass_through_sphere_with_the_direct_light() {
 #[test]
 fn specular_planes_and_lightless_scenes() {
     // a mirror plane (a wall beside the floor) is a target: its reflection lands on the floor
-    let text = PASS_THROUGH
+    let text = pass_through()
         .replace("type = \"sphere\"\nmaterial = \"air_glass\"\ncenter = [0.0, 1.0, 0.0]\nradius = 0.5", "type = \"plane\"\nmaterial = \"silver\"\npoint = [2.0, 0.0, 0.0]\nnormal = [-1.0, 0.0, 0.0]")
         .replace("[materials.air_glass]\ntype = \"dielectric\"\nior = 1.0", "[materials.silver]\ntype = \"mirror\"");
     let s = scene(&text);
@@ -431,10 +406,8 @@ fn specular_planes_and_lightless_scenes() {
     let (lm, ledger) = shoot(&s, 100_000, 13, (0, 1));
     assert!(ledger.deposited.iter().sum::<u128>() > 0 && lm.counts.iter().any(|&c| c > 0));
     // without lights the light pass shoots nothing and panics on nothing
-    let dark = scene(&PASS_THROUGH.replace(
-        "[[lights]]\ntype = \"point\"\nposition = [0.0, 2.0, 0.0]\nintensity = [3.0, 3.0, 3.0]",
-        "",
-    ));
+    let lit = pass_through();
+    let dark = scene(&lit[..lit.find("[[lights]]").expect("a light")]);
     assert!(dark.lights.is_empty());
     let (lm, ledger) = shoot(&dark, 50_000, 14, (0, 1));
     assert_eq!(ledger, Ledger::default());

@@ -2,8 +2,9 @@
 # Renders every scene in scenes/ small, in every mode, with one arvo binary, into DIR: two-pass
 # with fixed and adaptive texels, forward-only, light tracing, path tracing, `light` (fixed and
 # adaptive, whole and as two merged shards) then `render --lightmaps`, `inspect --json`, AOVs,
-# `compare`'s images and one rung of every `sweep` curve (errors, budgets, references). Run it with the binaries from before and after a change and `diff -r` the
-# two folders: a change that claims no change of behaviour must leave every file identical.
+# `compare`'s images and one rung of every `sweep` curve (errors, budgets, references). Run it
+# with the binaries from before and after a change and `diff -r` the two folders: a change that
+# claims no change of behaviour must leave every file identical.
 #
 #   tools/render_modes.sh target/release/arvo /tmp/after
 #   tools/render_modes.sh --check /tmp/before /tmp/after   # diff -r, one line per difference

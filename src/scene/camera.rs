@@ -1,4 +1,4 @@
-//! The camera: film coordinates to primary rays, by DESIGN.md's pixel grid; a pinhole, or a
+//! The camera: film coordinates to primary rays, by `docs/DESIGN.md`'s pixel grid; a pinhole, or a
 //! thin lens (depth of field) when its aperture is not zero.
 
 use super::build::checks::{self, Checked};

@@ -228,7 +228,8 @@ fn plan(
         let mut s = scene_at(Some(texel))?;
         s.light.adaptive = None;
         let size = s.layout.texel_size;
-        let swept = |m: &Method| matches!(m, Method::FixedTexels(t) if (t - size).abs() <= 0.01 * size);
+        let swept =
+            |m: &Method| matches!(m, Method::FixedTexels(t) if (t - size).abs() <= 0.01 * size);
         if plan.iter().any(|(m, _)| swept(m)) {
             log(&format!(
                 "texel {:.2} mm coarsened to {:.2} mm: swept already",
@@ -243,7 +244,11 @@ fn plan(
     adaptive.light.adaptive = Some(opts.adaptive);
     plan.push((Method::Adaptive, adaptive));
     if !opts.two_pass_only {
-        for m in [Method::ForwardOnly, Method::LightTracing, Method::PathTracing] {
+        for m in [
+            Method::ForwardOnly,
+            Method::LightTracing,
+            Method::PathTracing,
+        ] {
             plan.push((m, scene_at(None)?));
         }
     }
@@ -370,4 +375,3 @@ fn times_to_error(runs: &[Run], err: impl Fn(&Run) -> f64) -> (f64, Vec<TimeToEr
         .collect();
     (target, out)
 }
-

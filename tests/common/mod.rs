@@ -52,3 +52,47 @@ pub fn render_with(s: &Scene, field: Vec<glam::Vec3A>) -> Image {
     let e = arvo::lightmap::Irradiance::new(s.layout.clone(), field);
     arvo::eye_pass::render(s, Some(&e), &|| {})
 }
+
+/// A 2 x 2 m floor quad (u along +x from x = -1, v along -z from z = 1) under a point light
+/// 2 m up, with `middle` (shape TOML) between them.
+pub fn floor_scene(texel: f32, middle: &str, light_y: f32) -> String {
+    format!(
+        r#"
+[lightmap]
+texel_size = {texel}
+[camera]
+position = [0.0, 1.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+[materials.floor]
+type = "diffuse"
+albedo = [0.5, 0.5, 0.5]
+[materials.air_glass]
+type = "dielectric"
+ior = 1.0
+[materials.mirror]
+type = "mirror"
+reflectance = [0.8, 0.8, 0.8]
+[[shapes]]
+type = "quad"
+material = "floor"
+origin = [-1.0, 0.0, 1.0]
+edge_u = [2.0, 0.0, 0.0]
+edge_v = [0.0, 0.0, -2.0]
+{middle}
+[[lights]]
+type = "point"
+position = [0.0, {light_y}, 0.0]
+intensity = [3.0, 3.0, 3.0]
+"#
+    )
+}
+
+/// An index-1.0 ball: the light passes through unchanged (smooth irradiance I h / r^3).
+pub const BALL: &str = r#"
+[[shapes]]
+type = "sphere"
+material = "air_glass"
+center = [0.0, 1.0, 0.0]
+radius = 0.5
+"#;
