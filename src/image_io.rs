@@ -86,6 +86,16 @@ pub fn tone_map(v: f32, exposure: f32) -> u8 {
 /// The file appears whole or not at all.
 pub fn write(image: &Image, path: &Path, exposure: f32) -> Result<()> {
     let format = Format::from_path(path)?;
+    if let Some(i) = image.pixels.iter().position(|p| !p.is_finite()) {
+        let bad = image.pixels.iter().filter(|p| !p.is_finite()).count();
+        let (x, y) = (i as u32 % image.width, i as u32 / image.width);
+        return Err(Error::input(
+            path,
+            format!(
+                "not written: {bad} pixels are not finite (the first at x {x}, y {y}); some light or size in the scene overflowed 32-bit floats"
+            ),
+        ));
+    }
     write_atomically(path, |tmp| match format {
         Format::Exr => {
             let w = image.width as usize;
@@ -142,12 +152,28 @@ pub fn read_exr(path: &Path) -> Result<Image> {
 /// the temporary file is removed and `path` is left as it was.
 pub fn write_atomically(path: &Path, write_to: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let tmp = temp_path(path);
+    temporaries().push(tmp.clone());
     let result =
         write_to(&tmp).and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
+    temporaries().retain(|t| *t != tmp);
     result
+}
+
+/// The temporary files being written now (see `remove_temporaries`).
+fn temporaries() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    static TEMPORARIES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+    TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes every temporary file being written now: for a process that is about to die
+/// (interrupted, or an internal error), so no `.NAME.PID.tmp` is left behind.
+pub fn remove_temporaries() {
+    for tmp in temporaries().drain(..) {
+        let _ = std::fs::remove_file(tmp);
+    }
 }
 
 fn temp_path(path: &Path) -> PathBuf {

@@ -97,6 +97,19 @@ pub fn bytes(layout: &Layout) -> usize {
             .sum::<usize>()
 }
 
+/// Bytes of the coarsest adaptive lightmap on `layout`: every refinable patch at its root
+/// cells, the others as they are. A budget below it cannot be met.
+pub fn coarsest_bytes(layout: &Layout) -> usize {
+    layout
+        .patches
+        .iter()
+        .map(|p| match p.root_grid() {
+            Some((w, h, _)) => (w * h) as usize * (TEXEL_BYTES + NODE_BYTES),
+            None => p.texels() * TEXEL_BYTES,
+        })
+        .sum()
+}
+
 /// The quadtree of every refinable patch of `layout` (None for the others) from the pilot's
 /// landings, `scale` = photons of the whole run / pilot photons. Deterministic in the points'
 /// order. Refused if the budget cannot hold even the coarsest adaptive lightmap.
@@ -108,15 +121,7 @@ pub fn trees(
 ) -> Result<Vec<Option<Quadtree>>, String> {
     let grids: Vec<Option<(u32, u32, u32)>> =
         layout.patches.iter().map(|p| p.root_grid()).collect();
-    let mut used: usize = layout
-        .patches
-        .iter()
-        .zip(&grids)
-        .map(|(p, g)| match g {
-            Some((w, h, _)) => (w * h) as usize * (TEXEL_BYTES + NODE_BYTES),
-            None => p.texels() * TEXEL_BYTES,
-        })
-        .sum();
+    let mut used = coarsest_bytes(layout);
     if used > opts.budget_bytes {
         return Err(format!(
             "a lightmap budget of {:.3} MB is below the {:.3} MB the coarsest adaptive lightmap of this scene needs",

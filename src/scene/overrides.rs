@@ -3,7 +3,7 @@
 
 use super::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET, Scene, build};
 use crate::error::{Error, Result};
-use crate::lightmap::adaptive::Adaptive;
+use crate::lightmap::adaptive::{Adaptive, coarsest_bytes};
 use std::path::Path;
 
 /// Values that replace the scene file's (None or false: keep the file's).
@@ -102,11 +102,24 @@ impl Overrides {
 /// Reads and builds the scene at `path` with `overrides`, and validates the result.
 pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scene> {
     let mut scene = build::load_with(path, overrides.texel_size)?;
-    if overrides.is_empty() {
-        return Ok(scene);
+    if !overrides.is_empty() {
+        overrides.apply(&mut scene);
+        let checked = scene.settings.validate().and(scene.light.validate());
+        checked.map_err(|m| Error::input(path, format!("{m} (after command-line overrides)")))?;
     }
-    overrides.apply(&mut scene);
-    let checked = scene.settings.validate().and(scene.light.validate());
-    checked.map_err(|m| Error::input(path, format!("{m} (after command-line overrides)")))?;
+    if let Some(a) = scene.light.adaptive {
+        let need = coarsest_bytes(&scene.layout);
+        if need > a.budget_bytes {
+            let mb = |b: usize| b as f64 / (1 << 20) as f64;
+            return Err(Error::input(
+                path,
+                format!(
+                    "lightmap.budget_mb (--lightmap-budget): {:.3} MB is below the {:.3} MB the coarsest adaptive lightmap of this scene needs",
+                    mb(a.budget_bytes),
+                    mb(need)
+                ),
+            ));
+        }
+    }
     Ok(scene)
 }

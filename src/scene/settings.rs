@@ -27,6 +27,11 @@ pub const MAX_SIDE: u32 = 16384;
 pub const MAX_PIXELS: u64 = 64 << 20;
 /// Largest accepted samples per pixel.
 pub const MAX_SPP: u32 = 1 << 20;
+/// Largest PNG exposure (stops) either way: 2^64 still leaves radiance finite.
+pub const MAX_EXPOSURE: f32 = 64.0;
+/// Most camera samples (pixels x spp) of one image: about a day on two cores.
+pub const MAX_SAMPLES: u64 = 1 << 36;
+
 /// Largest accepted recursion depth.
 pub const MAX_DEPTH: u32 = 256;
 
@@ -64,10 +69,16 @@ impl RenderSettings {
                 self.threshold
             ));
         }
-        if !self.exposure.is_finite() {
+        if self.exposure.is_nan() || self.exposure.abs() > MAX_EXPOSURE {
             return Err(format!(
-                "render.exposure: expected a finite number of stops, got {}",
+                "render.exposure: expected -{MAX_EXPOSURE} to {MAX_EXPOSURE} stops, got {:.3e}",
                 self.exposure
+            ));
+        }
+        let samples = pixels * self.spp as u64;
+        if samples > MAX_SAMPLES {
+            return Err(format!(
+                "render.width x render.height x render.spp: expected at most {MAX_SAMPLES} camera samples, got {samples}"
             ));
         }
         Ok(())
@@ -88,6 +99,27 @@ pub struct LightSettings {
 /// Largest accepted adaptive lightmap budget (MB).
 pub const MAX_BUDGET_MB: f64 = 65536.0;
 
+/// Smallest accepted adaptive noise target: 1/target^2 photons per texel stays a count.
+pub const MIN_NOISE_TARGET: f64 = 1e-3;
+
+/// Says what is out of range in adaptive lightmap settings (`[lightmap]` budget_mb and
+/// noise_target, or their flags), as `field: expected ...`.
+pub fn validate_adaptive(a: &Adaptive) -> Result<(), String> {
+    let mb = a.budget_bytes as f64 / (1 << 20) as f64;
+    if !(a.budget_bytes > 0 && mb <= MAX_BUDGET_MB) {
+        return Err(format!(
+            "lightmap.budget_mb (--lightmap-budget): expected more than 0 and at most {MAX_BUDGET_MB} MB (a number), got {mb:.3e} MB"
+        ));
+    }
+    if !(MIN_NOISE_TARGET..=1.0).contains(&a.noise_target) {
+        return Err(format!(
+            "lightmap.noise_target (--noise-target): expected a number from {MIN_NOISE_TARGET} to 1, got {:.3e}",
+            a.noise_target
+        ));
+    }
+    Ok(())
+}
+
 /// Largest accepted photon budget.
 pub const MAX_PHOTONS: u64 = 1 << 40;
 
@@ -106,20 +138,9 @@ impl LightSettings {
                 self.max_depth
             ));
         }
-        if let Some(a) = self.adaptive {
-            let mb = a.budget_bytes as f64 / (1 << 20) as f64;
-            if !(a.budget_bytes > 0 && mb <= MAX_BUDGET_MB) {
-                return Err(format!(
-                    "lightmap.budget_mb: expected more than 0 and at most {MAX_BUDGET_MB} MB, got {mb}"
-                ));
-            }
-            if !(a.noise_target > 0.0 && a.noise_target <= 1.0) {
-                return Err(format!(
-                    "lightmap.noise_target: expected a number in (0, 1], got {}",
-                    a.noise_target
-                ));
-            }
+        match self.adaptive {
+            Some(a) => validate_adaptive(&a),
+            None => Ok(()),
         }
-        Ok(())
     }
 }

@@ -33,6 +33,22 @@ pub enum Command {
     Sweep(SweepArgs),
 }
 
+impl Command {
+    /// The file the command works on first (its scene, lightmap or image), to name in a
+    /// message about an internal error.
+    pub fn input(&self) -> &std::path::Path {
+        match self {
+            Command::Render(a) => &a.scene,
+            Command::Light(a) => &a.scene,
+            Command::Inspect(a) => &a.lightmap,
+            Command::Merge(a) => &a.inputs[0],
+            Command::Diff(a) => &a.a,
+            Command::Compare(a) => &a.scene,
+            Command::Sweep(a) => &a.scene,
+        }
+    }
+}
+
 #[derive(Args)]
 pub struct Common {
     /// Worker threads (0: one per core). Results do not depend on it.

@@ -13,14 +13,39 @@ mod sweep;
 
 use args::{Cli, Command};
 use arvo::scene::{Overrides, Scene};
-use arvo::{Error, Result, scene};
+use arvo::{Error, Result, image_io, scene};
 use clap::Parser;
 use std::path::Path;
 use std::process::ExitCode;
 
+/// Exit status of an internal error (a panic): a bug to report, never the user's input.
+const INTERNAL_ERROR: u8 = 3;
+
+/// Exit status after SIGINT or SIGTERM (128 + SIGINT, as shells report an interrupt).
+const INTERRUPTED: i32 = 130;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    // an interrupted write leaves no temporary file behind (the output itself is never touched)
+    let _ = ctrlc::set_handler(|| {
+        image_io::remove_temporaries();
+        eprintln!("error: interrupted; nothing was written");
+        std::process::exit(INTERRUPTED);
+    });
+    let input = cli.command.input().display().to_string();
+    std::panic::set_hook(Box::new(|info| {
+        let place = info
+            .location()
+            .map_or(String::new(), |l| format!(" at {}:{}", l.file(), l.line()));
+        let what = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        *PANIC.lock().unwrap_or_else(|e| e.into_inner()) = format!("{what}{place}");
+    }));
+    let result = std::panic::catch_unwind(move || match cli.command {
         Command::Render(a) => render::run(&a),
         Command::Light(a) => light::run(&a),
         Command::Inspect(a) => inspect::run(&a),
@@ -28,15 +53,24 @@ fn main() -> ExitCode {
         Command::Diff(a) => diff::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Compare(a) => compare::run(&a),
-    };
+    });
     match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
             eprintln!("error: {e}");
             ExitCode::from(if e.is_input() { 2 } else { 1 })
         }
+        Err(_) => {
+            image_io::remove_temporaries();
+            let what = PANIC.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            eprintln!("error: {input}: internal error ({what}); please report it with this input");
+            ExitCode::from(INTERNAL_ERROR)
+        }
     }
 }
+
+/// What the last panic said, for the one-line internal-error message.
+static PANIC: std::sync::Mutex<String> = std::sync::Mutex::new(String::new());
 
 /// A pool of `threads` workers (0: one per core).
 fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {

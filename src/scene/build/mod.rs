@@ -223,14 +223,15 @@ fn render_settings(r: &RenderFile) -> Checked<RenderSettings> {
     Ok(settings)
 }
 
-/// The light pass settings of `[lightmap]`, checked.
+/// The light pass settings of `[lightmap]`, checked (the adaptive fields even when the scene
+/// is not adaptive: a flag may make it so).
 fn light_settings(l: &LightmapFile) -> Checked<LightSettings> {
+    let adaptive = Adaptive::from_mb(l.budget_mb, l.noise_target);
+    super::settings::validate_adaptive(&adaptive)?;
     let light = LightSettings {
         photons: l.photons,
         max_depth: l.max_depth,
-        adaptive: l
-            .adaptive
-            .then(|| Adaptive::from_mb(l.budget_mb, l.noise_target)),
+        adaptive: l.adaptive.then_some(adaptive),
     };
     light.validate()?;
     Ok(light)

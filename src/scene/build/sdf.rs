@@ -1,7 +1,7 @@
 //! The distance-field compiler: a scene file's expression tree to the flat nodes of an
 //! `SdfTree`, every number checked.
 
-use super::checks::{self, Checked};
+use super::checks::{self, Checked, MAX_LENGTH, MIN_LENGTH, SCALE_RANGE};
 use crate::geometry::{SdfNode, SdfTree};
 use crate::scene::file::{SdfFile as F, Triple};
 use glam::{Affine3A, Mat3A, Vec3A};
@@ -63,8 +63,12 @@ fn node(path: &str, f: &F, nodes: &mut Vec<SdfNode>) -> Checked<usize> {
             child: c,
         } => {
             let (a, fq) = (*amplitude, *frequency);
-            if !(a.is_finite() && fq.is_finite()) {
-                return Err(format!("{path}: expected finite amplitude and frequency"));
+            if !(a.abs() <= MAX_LENGTH && fq.abs() <= 1.0 / MIN_LENGTH) {
+                return Err(format!(
+                    "{path}: expected an amplitude within +-{} m and a frequency within +-{} per m",
+                    checks::num(MAX_LENGTH),
+                    checks::num(1.0 / MIN_LENGTH)
+                ));
             }
             SdfNode::Displace {
                 child: child("child", c, nodes)?,
@@ -184,9 +188,20 @@ fn combination(path: &str, f: &F, of: &[F], nodes: &mut Vec<SdfNode>) -> Checked
 fn affine(path: &str, matrix: &[[f32; 4]; 3]) -> Checked<Affine3A> {
     let column = |j: usize| Vec3A::new(matrix[0][j], matrix[1][j], matrix[2][j]);
     let (m, t) = (Mat3A::from_cols(column(0), column(1), column(2)), column(3));
-    if !(m.is_finite() && t.is_finite()) || m.determinant().abs() < 1e-9 {
+    let (lo, hi) = SCALE_RANGE;
+    let largest = m
+        .x_axis
+        .abs()
+        .max(m.y_axis.abs())
+        .max(m.z_axis.abs())
+        .max_element();
+    let entries_ok = largest <= hi && t.abs().max_element() <= MAX_LENGTH;
+    if !(entries_ok && m.determinant().abs() >= lo * lo * lo) {
         return Err(format!(
-            "{path}: expected finite numbers forming an invertible map"
+            "{path}: expected an invertible map with entries within +-{} (translation +-{} m) and a determinant of at least {}",
+            checks::num(hi),
+            checks::num(MAX_LENGTH),
+            checks::num(lo * lo * lo)
         ));
     }
     Ok(Affine3A {
@@ -198,10 +213,16 @@ fn affine(path: &str, matrix: &[[f32; 4]; 3]) -> Checked<Affine3A> {
 /// A repetition period: numbers >= 0 (0: no repetition along that axis), not all 0.
 fn repeat_period(path: &str, period: Triple) -> Checked<Vec3A> {
     let p = Vec3A::from(period);
-    if !(p.is_finite() && p.min_element() >= 0.0 && p.max_element() > 0.0) {
+    let lengths_ok = p
+        .to_array()
+        .iter()
+        .all(|&x| x == 0.0 || (MIN_LENGTH..=MAX_LENGTH).contains(&x));
+    if !(lengths_ok && p.max_element() > 0.0) {
         return Err(format!(
-            "{path}: expected 3 numbers >= 0, not all 0, got {:?}",
-            p.to_array()
+            "{path}: expected 3 periods, each 0 or from {} to {} m, not all 0, got {}",
+            checks::num(MIN_LENGTH),
+            checks::num(MAX_LENGTH),
+            checks::nums(p)
         ));
     }
     Ok(p)
