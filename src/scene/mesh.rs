@@ -1,5 +1,6 @@
 //! OBJ meshes (via tobj) placed into the world by scale, rotation and translation.
 
+use super::build::checks::{MAX_LENGTH, num, nums};
 use crate::geometry::Triangle;
 use glam::{Affine3A, Mat3A, Vec3A};
 use std::path::Path;
@@ -33,8 +34,14 @@ pub fn load_obj(path: &Path, to_world: Affine3A) -> Result<Mesh, String> {
             path.display()
         ));
     }
-    let (models, _materials) = tobj::load_obj(path, &tobj::GPU_LOAD_OPTIONS)
-        .map_err(|e| format!("cannot load OBJ file {}: {e}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read OBJ file {}: {e}", path.display()))?;
+    super::obj_scan::scan(path, &text)?;
+    // materials are not used (yet): the loader reads no material library at all
+    let no_materials = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut text.as_bytes(), &tobj::GPU_LOAD_OPTIONS, no_materials)
+            .map_err(|e| format!("cannot load OBJ file {}: {e}", path.display()))?;
     let normal_matrix: Mat3A = to_world.matrix3.inverse().transpose();
     let has_normals = !models.is_empty() && models.iter().all(|m| !m.mesh.normals.is_empty());
     let mut triangles = Vec::new();
@@ -50,6 +57,19 @@ pub fn load_obj(path: &Path, to_world: Affine3A) -> Result<Mesh, String> {
             let face = [face[0], face[1], face[2]];
             let corners =
                 face.map(|i| fetch(&mesh.positions, i).map(|p| to_world.transform_point3a(p)));
+            if let Some(far) = corners
+                .iter()
+                .flatten()
+                .find(|p| p.abs().max_element() > MAX_LENGTH)
+            {
+                return Err(format!(
+                    "{}: a vertex of model {:?} lies at {} after scale, rotate and translate; the scene must stay within +-{} m",
+                    path.display(),
+                    model.name,
+                    nums(*far),
+                    num(MAX_LENGTH)
+                ));
+            }
             let [Some(v0), Some(v1), Some(v2)] = corners else {
                 return Err(format!(
                     "{}: model {:?} has a face index out of range",

@@ -6,6 +6,7 @@ mod camera;
 pub mod file;
 mod material;
 mod mesh;
+mod obj_scan;
 mod overrides;
 mod settings;
 

@@ -9,6 +9,9 @@ use crate::lightmap::MAX_GRID_SIDE;
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
 
+/// Most texels x nodes of one distance-field chart (well under a second to measure).
+const SDF_CHART_WORK: f64 = 2e5;
+
 /// Names of the cube-map faces, in `lookup::cube_coords` order.
 const CUBE_FACES: [&str; 6] = ["+x", "-x", "+y", "-y", "+z", "-z"];
 
@@ -137,8 +140,12 @@ impl Layout {
                 ),
                 // (unbounded fields were skipped above)
                 Shape::Sdf(t) if let Some(b) = t.bounds => {
+                    // measuring a chart sphere traces 9 rays a texel through every node: cap
+                    // texels x nodes so a large field loads in seconds, with coarser charts
+                    let most = (SDF_CHART_WORK / t.nodes.len() as f64).sqrt().max(16.0) as u32;
+                    let sdf_side = |len: f32| side(len).min(most);
                     for (f, face) in CUBE_FACES.iter().enumerate() {
-                        let chart = SdfChart::new(&b, f, &side);
+                        let chart = SdfChart::new(&b, f, &sdf_side);
                         let first = layout.areas.len();
                         layout.areas.extend(chart.areas(t, &b));
                         let mapping = Mapping::Grid {
