@@ -60,7 +60,7 @@ pub fn load_obj(path: &Path, to_world: Affine3A) -> Result<Mesh, String> {
             if let Some(far) = corners
                 .iter()
                 .flatten()
-                .find(|p| p.abs().max_element() > MAX_LENGTH)
+                .find(|p| p.is_finite() && p.abs().max_element() > MAX_LENGTH)
             {
                 return Err(format!(
                     "{}: a vertex of model {:?} lies at {} after scale, rotate and translate; the scene must stay within +-{} m",

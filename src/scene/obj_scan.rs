@@ -24,12 +24,10 @@ pub fn scan(path: &Path, text: &str) -> Result<(), String> {
         let rest: Vec<&str> = words.collect();
         match key {
             "v" | "vn" => {
-                let ok = rest.len() >= 3
-                    && rest[..3]
-                        .iter()
-                        .all(|w| w.parse::<f32>().is_ok_and(f32::is_finite));
+                let ok = rest.len() >= 3 && rest[..3].iter().all(|w| w.parse::<f32>().is_ok());
+                // (nan and inf parse: their triangles are skipped as degenerate, with a warning)
                 if !ok {
-                    return Err(at(line, format!("expected 3 finite numbers after {key}")));
+                    return Err(at(line, format!("expected 3 numbers after {key}")));
                 }
                 if key == "v" {
                     positions += 1;

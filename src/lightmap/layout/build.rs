@@ -142,7 +142,7 @@ impl Layout {
                 Shape::Sdf(t) if let Some(b) = t.bounds => {
                     // measuring a chart sphere traces 9 rays a texel through every node: cap
                     // texels x nodes so a large field loads in seconds, with coarser charts
-                    let most = (SDF_CHART_WORK / t.nodes.len() as f64).sqrt().max(16.0) as u32;
+                    let most = (SDF_CHART_WORK / t.nodes.len() as f64).sqrt().max(4.0) as u32;
                     let sdf_side = |len: f32| side(len).min(most);
                     for (f, face) in CUBE_FACES.iter().enumerate() {
                         let chart = SdfChart::new(&b, f, &sdf_side);

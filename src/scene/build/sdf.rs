@@ -10,17 +10,8 @@ use glam::{Affine3A, Mat3A, Vec3A};
 pub fn compile(path: &str, f: &F) -> Checked<SdfTree> {
     let mut nodes = Vec::new();
     let root = node(path, f, &mut nodes)?;
-    if nodes.len() > MAX_SDF_NODES {
-        return Err(format!(
-            "{path}: a distance field of {} nodes; at most {MAX_SDF_NODES} (every step of every ray evaluates them all)",
-            nodes.len()
-        ));
-    }
     Ok(SdfTree::new(nodes, root))
 }
-
-/// Most nodes of one distance field (an operation or primitive each, transforms included).
-pub const MAX_SDF_NODES: usize = 1024;
 
 /// Compiles a distance-field expression into `nodes`, children first; returns the index of its
 /// root.
