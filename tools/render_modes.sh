@@ -9,9 +9,8 @@
 #   tools/render_modes.sh target/release/arvo /tmp/after
 #   tools/render_modes.sh --check /tmp/before /tmp/after   # diff -r, one line per difference
 #
-# Lightmap EXRs are compared through what they hold (inspect --json, the images rendered from
-# them, their size): exr 1.74 writes header attributes in hash-map order, so two runs of the same
-# build differ in byte order there.
+# Lightmap EXRs are compared byte for byte, and through what they hold (inspect --json, the
+# images rendered from them).
 set -euo pipefail
 if [ "${1:-}" = "--check" ]; then
   diff -r -q "$2" "$3" && echo "identical: $(find "$2" -type f | wc -l) files"
@@ -43,8 +42,6 @@ for scene in scenes/*.toml; do
     "$bin" render "$scene" -o "${lm}_merged_render.exr" "${small[@]}" --lightmaps "${lm}_merged.exr"
     for f in "$lm" "${lm}_merged"; do
       "$bin" inspect "$f.exr" --json | grep -v '"file"' >"$f.json"
-      stat -c %s "$f.exr" >"$f.size"
-      rm "$f.exr"
     done
     rm "${lm}_s0.exr" "${lm}_s1.exr"
   done

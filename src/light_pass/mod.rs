@@ -22,8 +22,7 @@ use emission::Emission;
 use std::sync::Arc;
 use tracer::{PhotonTracer, Texels};
 
-/// Photons per batch: the unit of work, of random streams and of shards.
-pub const BATCH: u64 = 1 << 14;
+pub use crate::lightmap::BATCH;
 
 /// Salt that separates the light pass's random streams from the eye pass's.
 pub(crate) const LIGHT_SALT: u64 = 0x6c69_6768_7470_6173;

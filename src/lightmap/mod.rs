@@ -18,6 +18,9 @@ pub use store::{Header, PatchMeta, StoredPatch, read, write, write_patches};
 use glam::Vec3A;
 use std::sync::Arc;
 
+/// Photons per batch: the unit of the light pass's work, random streams and shards, and of
+/// a lightmap's record of the photon streams it holds.
+pub const BATCH: u64 = 1 << 14;
 /// Largest number of texels along one side of a grid patch (and of a quadtree's roots).
 pub const MAX_GRID_SIDE: u32 = 2048;
 /// Levels adaptive texels may go below the scene's fixed texel size.

@@ -1,7 +1,10 @@
 //! The lightmap store: one multi-part EXR, a layer per patch. Each layer holds irradiance
 //! (R, G, B in W/m^2, f32), the texel `area` (m^2), the photon `count` and the exact flux sums
-//! (`quanta.R.hi`/`.lo`, ... as u32 pairs) that make reloads and merges bit-exact. Header
-//! attributes name the scene hash, photon count, photon streams, flux quantum and arvo version.
+//! (`quanta.R.hi`/`.lo`, ... as u32 pairs) that make reloads and merges bit-exact. A text
+//! record per file and per layer (`records`) names the scene hash, photon count, photon
+//! streams, flux quantum, texel size, arvo version and each patch, with a checksum over all.
+
+mod records;
 
 use super::quadtree::Quadtree;
 use super::{Layout, Lightmap, coalesce};
@@ -81,6 +84,9 @@ fn text(s: &str) -> AttributeValue {
     AttributeValue::Text(Text::from(s))
 }
 
+/// Largest flux quantum a file may state (W): far above any real one, far below overflow.
+const MAX_QUANTUM: f64 = 1e30;
+
 /// Writes `lightmap` of a scene with `layout` to `path` (atomically).
 pub fn write(path: &Path, lightmap: &Lightmap, layout: &Layout) -> Result<()> {
     write_patches(
@@ -107,24 +113,27 @@ pub fn write_patches(
         ));
     }
     let e = lightmap.irradiance(areas);
+    let mut checksum = records::Checksum::new();
+    let file_record = records::file_record(lightmap, texel_size);
+    checksum.add(file_record.as_bytes());
     let layers: Vec<Layer<AnyChannels<FlatSamples>>> = patches
         .iter()
         .enumerate()
         .map(|(i, p)| {
             let (w, h) = (p.width, p.height);
             let range = p.first..p.first + p.texels();
+            let record = records::patch_record(i, p);
+            checksum.add_patch(
+                &record,
+                &lightmap.quanta[range.clone()],
+                &lightmap.counts[range.clone()],
+                &areas[range.clone()],
+                &e[range.clone()],
+            );
             let mut attrs = LayerAttributes::named(format!("patch_{i:05}").as_str());
             attrs
                 .other
-                .insert(Text::from("patch"), AttributeValue::I32(i as i32));
-            attrs.other.insert(Text::from("surface"), text(&p.surface));
-            attrs.other.insert(Text::from("mapping"), text(&p.mapping));
-            if let Some(t) = &p.tree {
-                attrs
-                    .other
-                    .insert(Text::from("tree_roots"), text(&format!("{}x{}", t.w, t.h)));
-                attrs.other.insert(Text::from("tree"), text(&t.to_hex()));
-            }
+                .insert(Text::from(records::PATCH_RECORD), text(&record));
             // adaptive texels fill their near-square image row by row, the rest zero
             let pad = w * h - p.texels();
             let f32s = |f: &dyn Fn(usize) -> f32| {
@@ -174,26 +183,10 @@ pub fn write_patches(
     let max_w = layers.iter().map(|l| l.size.width()).max().unwrap_or(1);
     let max_h = layers.iter().map(|l| l.size.height()).max().unwrap_or(1);
     let mut attrs = ImageAttributes::new(IntegerBounds::from_dimensions((max_w, max_h)));
-    let other = &mut attrs.other;
-    other.insert(Text::from("arvo_version"), text(env!("CARGO_PKG_VERSION")));
-    other.insert(
-        Text::from("scene_hash"),
-        text(&format!("{:016x}", lightmap.scene_hash)),
-    );
-    other.insert(Text::from("photons"), text(&lightmap.photons.to_string()));
-    let batches: Vec<String> = lightmap
-        .batches
-        .iter()
-        .map(|(s, a, b)| format!("{s}:{a}-{b}"))
-        .collect();
-    other.insert(Text::from("photon_batches"), text(&batches.join(",")));
-    for (c, name) in ["R", "G", "B"].iter().enumerate() {
-        other.insert(
-            Text::from(format!("quantum.{name}").as_str()),
-            AttributeValue::F64(lightmap.quantum[c]),
-        );
-    }
-    other.insert(Text::from("texel_size"), AttributeValue::F32(texel_size));
+    let record = format!("{file_record}checksum={}\n", checksum.hex());
+    attrs
+        .other
+        .insert(Text::from(records::FILE_RECORD), text(&record));
     let image = Image::from_layers(attrs, layers);
     crate::image_io::write_atomically(path, |tmp| {
         image
@@ -221,32 +214,60 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
         .layer_data
         .first()
         .ok_or_else(|| bad("no layers".into()))?;
-    let attr = |key: &str| first.attributes.other.get(&Text::from(key));
-    let text_attr = |key: &str| match attr(key) {
-        Some(AttributeValue::Text(t)) => Ok(t.to_string()),
-        _ => Err(bad(format!("header attribute {key} missing"))),
+    let record = match first
+        .attributes
+        .other
+        .get(&Text::from(records::FILE_RECORD))
+    {
+        Some(AttributeValue::Text(t)) => t.to_string(),
+        _ => {
+            return Err(bad(
+                "it has no arvo record (written by an arvo before 0.1 checksums, or not by arvo): re-run `arvo light`".into(),
+            ));
+        }
     };
-    let scene_hash = u64::from_str_radix(&text_attr("scene_hash")?, 16)
-        .map_err(|e| bad(format!("scene_hash: {e}")))?;
-    let photons: u64 = text_attr("photons")?
+    let (body, stated) = records::split_checksum(&record);
+    let get = |key: &str| {
+        records::field(&body, key).ok_or_else(|| bad(format!("its record lacks {key}")))
+    };
+    let scene_hash =
+        u64::from_str_radix(get("scene_hash")?, 16).map_err(|e| bad(format!("scene_hash: {e}")))?;
+    let photons: u64 = get("photons")?
         .parse()
         .map_err(|e| bad(format!("photons: {e}")))?;
-    let batches = parse_batches(&text_attr("photon_batches")?)
+    let batches = parse_batches(get("photon_batches")?)
         .ok_or_else(|| bad("photon_batches malformed".into()))?;
-    let mut quantum = [0.0; 3];
-    for (c, name) in ["R", "G", "B"].iter().enumerate() {
-        quantum[c] = match attr(&format!("quantum.{name}")) {
-            Some(AttributeValue::F64(q)) if q.is_finite() && *q > 0.0 => *q,
-            _ => return Err(bad(format!("quantum.{name} missing"))),
-        };
+    let quanta_bits: Vec<u64> = get("quantum")?
+        .split(',')
+        .map(|q| u64::from_str_radix(q, 16))
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|e| bad(format!("quantum: {e}")))?;
+    let quantum: [f64; 3] = match quanta_bits[..] {
+        [r, g, b] => [r, g, b].map(f64::from_bits),
+        _ => return Err(bad("quantum: expected 3 values".into())),
+    };
+    if !quantum
+        .iter()
+        .all(|q| q.is_finite() && *q > 0.0 && *q <= MAX_QUANTUM)
+    {
+        return Err(bad(format!(
+            "quantum {quantum:?}: expected 3 positive numbers up to {MAX_QUANTUM:e} W"
+        )));
+    }
+    let texel_size = u32::from_str_radix(get("texel_size")?, 16)
+        .map(f32::from_bits)
+        .map_err(|e| bad(format!("texel_size: {e}")))?;
+    if !(texel_size.is_finite() && texel_size > 0.0) {
+        return Err(bad(format!(
+            "texel_size {texel_size}: expected a positive length"
+        )));
     }
     let header = Header {
-        version: text_attr("arvo_version")?,
-        texel_size: match attr("texel_size") {
-            Some(AttributeValue::F32(t)) => *t,
-            _ => return Err(bad("texel_size missing".into())),
-        },
+        version: get("version")?.to_string(),
+        texel_size,
     };
+    let mut checksum = records::Checksum::new();
+    checksum.add(body.as_bytes());
     let mut lightmap = Lightmap {
         scene_hash,
         quantum,
@@ -257,10 +278,15 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
     };
     let mut patches = Vec::new();
     for (i, layer) in image.layer_data.iter().enumerate() {
-        let attr = |key: &str| match layer.attributes.other.get(&Text::from(key)) {
-            Some(AttributeValue::Text(t)) => Some(t.to_string()),
-            _ => None,
+        let record = match layer
+            .attributes
+            .other
+            .get(&Text::from(records::PATCH_RECORD))
+        {
+            Some(AttributeValue::Text(t)) => t.to_string(),
+            _ => return Err(bad(format!("layer {i} has no patch record"))),
         };
+        let attr = |key: &str| records::field(&record, key).map(str::to_string);
         let tree = match (attr("tree_roots"), attr("tree")) {
             (None, None) => None,
             (Some(roots), Some(bits)) => {
@@ -314,6 +340,9 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
         }
         let surface = attr("surface").unwrap_or_else(|| format!("layer {i}"));
         let mapping = attr("mapping").unwrap_or_default();
+        let irradiance: Vec<Vec3A> = (0..n).map(|k| Vec3A::new(r[k], g[k], b[k])).collect();
+        let counts = u32s("count")?;
+        checksum.add_patch(&record, &q, &counts, &areas, &irradiance);
         patches.push(StoredPatch {
             meta: PatchMeta {
                 surface,
@@ -323,13 +352,54 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
                 first: lightmap.quanta.len(),
                 tree,
             },
-            irradiance: (0..n).map(|k| Vec3A::new(r[k], g[k], b[k])).collect(),
+            irradiance,
             areas,
         });
         lightmap.quanta.extend(q);
-        lightmap.counts.extend(u32s("count")?);
+        lightmap.counts.extend(counts);
     }
+    if stated != Some(checksum.hex().as_str()) {
+        return Err(bad(
+            "its checksum does not match its contents (the file was changed or damaged)".into(),
+        ));
+    }
+    check_sums(&lightmap, &patches).map_err(bad)?;
     Ok((lightmap, patches, header))
+}
+
+/// What a consistent lightmap must satisfy beyond its checksum: no more deposits than
+/// photons (each photon deposits once), no more photons than its streams hold, texel areas positive, and every irradiance
+/// finite in f32.
+fn check_sums(lightmap: &Lightmap, patches: &[StoredPatch]) -> std::result::Result<(), String> {
+    let streams: u64 = lightmap.batches.iter().map(|(_, a, b)| b - a).sum();
+    if lightmap.photons > streams.saturating_mul(super::BATCH) {
+        return Err(format!(
+            "{} photons from {streams} batches of at most {} each",
+            lightmap.photons,
+            super::BATCH
+        ));
+    }
+    let deposits: u64 = lightmap.counts.iter().map(|&c| c as u64).sum();
+    if deposits > lightmap.photons {
+        return Err(format!(
+            "{deposits} photon deposits but only {} photons",
+            lightmap.photons
+        ));
+    }
+    let n = lightmap.photons.max(1) as f64;
+    for p in patches {
+        let range = p.meta.first..p.meta.first + p.areas.len();
+        for (q, &a) in lightmap.quanta[range].iter().zip(&p.areas) {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(format!("{}: a texel area of {a}", p.meta.surface));
+            }
+            let e = (0..3).map(|c| q[c] as f64 * lightmap.quantum[c] / (n * a as f64));
+            if e.clone().any(|e| e > f32::MAX as f64) {
+                return Err(format!("{}: an irradiance beyond f32", p.meta.surface));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A decoded multi-layer EXR of arbitrary channels.

@@ -1,0 +1,113 @@
+//! The text records a lightmap file carries: one for the file (scene hash, photons, streams,
+//! flux quantum, texel size, version, checksum) and one per patch layer (surface, mapping,
+//! adaptive tree). One attribute each, its lines in a fixed order, so the same photons give the
+//! same bytes (exr keeps other attributes in a hash map, written in no fixed order). The
+//! checksum covers every record and every texel value, so an edited or damaged file is refused.
+
+use super::PatchMeta;
+use crate::lightmap::Lightmap;
+use glam::Vec3A;
+
+/// Name of the file record's attribute.
+pub const FILE_RECORD: &str = "arvo";
+/// Name of a patch record's attribute.
+pub const PATCH_RECORD: &str = "arvo.patch";
+
+/// FNV-1a, 64 bits, over everything a lightmap file says.
+pub struct Checksum(u64);
+
+impl Checksum {
+    /// The checksum of nothing yet.
+    pub fn new() -> Self {
+        Checksum(0xcbf2_9ce4_8422_2325)
+    }
+
+    /// Feeds `bytes`.
+    pub fn add(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    /// Feeds one patch: its record and its texels' sums, counts, areas and irradiance.
+    pub fn add_patch(
+        &mut self,
+        record: &str,
+        quanta: &[[u64; 3]],
+        counts: &[u32],
+        areas: &[f32],
+        irradiance: &[Vec3A],
+    ) {
+        self.add(record.as_bytes());
+        for q in quanta {
+            for c in q {
+                self.add(&c.to_le_bytes());
+            }
+        }
+        for c in counts {
+            self.add(&c.to_le_bytes());
+        }
+        for a in areas {
+            self.add(&a.to_bits().to_le_bytes());
+        }
+        for e in irradiance {
+            for v in e.to_array() {
+                self.add(&v.to_bits().to_le_bytes());
+            }
+        }
+    }
+
+    /// The checksum as 16 hex digits.
+    pub fn hex(&self) -> String {
+        format!("{:016x}", self.0)
+    }
+}
+
+/// The file record without its checksum line.
+pub fn file_record(lightmap: &Lightmap, texel_size: f32) -> String {
+    let batches: Vec<String> = lightmap
+        .batches
+        .iter()
+        .map(|(s, a, b)| format!("{s}:{a}-{b}"))
+        .collect();
+    let quantum: Vec<String> = lightmap
+        .quantum
+        .iter()
+        .map(|q| format!("{:016x}", q.to_bits()))
+        .collect();
+    format!(
+        "version={}\nscene_hash={:016x}\nphotons={}\nphoton_batches={}\nquantum={}\ntexel_size={:08x}\n",
+        env!("CARGO_PKG_VERSION"),
+        lightmap.scene_hash,
+        lightmap.photons,
+        batches.join(","),
+        quantum.join(","),
+        texel_size.to_bits()
+    )
+}
+
+/// The record of patch `i`.
+pub fn patch_record(i: usize, p: &PatchMeta) -> String {
+    let mut r = format!("patch={i}\nsurface={}\nmapping={}\n", p.surface, p.mapping);
+    if let Some(t) = &p.tree {
+        r += &format!("tree_roots={}x{}\ntree={}\n", t.w, t.h, t.to_hex());
+    }
+    r
+}
+
+/// A record's value of `key`, if it has one.
+pub fn field<'a>(record: &'a str, key: &str) -> Option<&'a str> {
+    record
+        .lines()
+        .find_map(|l| l.split_once('=').filter(|(k, _)| *k == key).map(|(_, v)| v))
+}
+
+/// `record` without its checksum line, and the checksum it states.
+pub fn split_checksum(record: &str) -> (String, Option<&str>) {
+    let body: String = record
+        .lines()
+        .filter(|l| !l.starts_with("checksum="))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    (body, field(record, "checksum"))
+}
