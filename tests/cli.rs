@@ -151,7 +151,7 @@ fn malformed_toml_names_line_and_column() {
         "type",
         &GOOD.replace("radius = 0.5", "radius = \"big\""),
         &[],
-        "shapes[1].radius: line 26, column 10: invalid type: string \"big\", expected f32",
+        "shapes[1].radius: line 26, column 10: invalid type: string \"big\", expected a number",
     );
     rejects(
         "unknown-field",

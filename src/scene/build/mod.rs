@@ -57,17 +57,73 @@ fn toml_error(text: &str, path: &Path, e: toml::de::Error) -> Error {
     // a type error inside a tagged entry comes without its key: find it with a second pass
     let (field, e) = match super::file::locate(text) {
         Some((field, precise)) => (format!("{field}: "), precise),
-        None => (String::new(), e),
+        None => (
+            e.span()
+                .and_then(|s| key_at(text, s.start))
+                .map_or(String::new(), |k| format!("{k}: ")),
+            e,
+        ),
     };
     let (line, col) = e.span().map_or((1, 1), |s| line_col(text, s.start));
-    let message = e
-        .message()
-        .lines()
-        .next()
-        .unwrap_or_default()
-        .trim()
-        .to_string();
+    let message = plain(e.message().lines().next().unwrap_or_default().trim());
     Error::input(path, format!("{field}line {line}, column {col}: {message}"))
+}
+
+/// The dotted key of the `key = value` line holding byte `offset` of `text`, with its table
+/// (`render.width`, `shapes[2].radius`), if the line has one.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let start = text[..offset.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |i| i + 1);
+    let line = text[start..].lines().next()?;
+    let key = line.split_once('=')?.0.trim().trim_matches('"');
+    if key.is_empty() || key.starts_with('[') {
+        return None;
+    }
+    let mut table = String::new();
+    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    for l in text[..start].lines().map(str::trim) {
+        if let Some(name) = l.strip_prefix("[[").and_then(|l| l.split_once("]]")) {
+            let n = counts.entry(name.0.trim().to_string()).or_insert(0);
+            table = format!("{}[{}]", name.0.trim(), *n);
+            *n += 1;
+        } else if let Some(name) = l.strip_prefix('[').and_then(|l| l.split_once(']')) {
+            table = name.0.trim().to_string();
+        }
+    }
+    Some(if table.is_empty() {
+        key.to_string()
+    } else {
+        format!("{table}.{key}")
+    })
+}
+
+/// A serde message in plain words: Rust type names become what they accept.
+fn plain(message: &str) -> String {
+    let mut m = message.to_string();
+    if let (Some(a), Some(b)) = (m.find("integer `"), m.find("` as i128")) {
+        let n = m[a + 9..b].to_string();
+        m = format!(
+            "{n} is out of range,{}",
+            &m[m.find(", expected").map_or(m.len(), |i| i + 1)..]
+        );
+    }
+    for (rust, words) in [
+        (
+            "expected u32",
+            "expected a whole number from 0 to 4294967295",
+        ),
+        (
+            "expected u64",
+            "expected a whole number from 0 to 18446744073709551615",
+        ),
+        ("expected f32", "expected a number"),
+        ("expected f64", "expected a number"),
+        ("expected a boolean", "expected true or false"),
+    ] {
+        m = m.replace(rust, words);
+    }
+    m
 }
 
 /// Line and column (both from 1, the column in characters) of byte `offset` of `text`.
