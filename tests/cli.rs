@@ -3,51 +3,13 @@
 
 mod common;
 
-use common::{arvo, temp_dir};
+use common::{GOOD, arvo, temp_dir};
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
 fn scenes() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
 }
-
-const GOOD: &str = r#"
-[render]
-width = 24
-height = 16
-spp = 4
-[camera]
-position = [0.0, 1.0, 3.0]
-look_at = [0.0, 0.0, 0.0]
-fov = 40.0
-[materials.white]
-type = "diffuse"
-albedo = [0.8, 0.8, 0.8]
-[materials.glass]
-type = "dielectric"
-ior = 1.5
-[[shapes]]
-type = "quad"
-material = "white"
-origin = [-2.0, 0.0, 2.0]
-edge_u = [4.0, 0.0, 0.0]
-edge_v = [0.0, 0.0, -4.0]
-[[shapes]]
-type = "sphere"
-material = "glass"
-center = [0.0, 0.5, 0.0]
-radius = 0.5
-[[lights]]
-type = "point"
-position = [1.0, 3.0, 1.0]
-intensity = [5.0, 5.0, 5.0]
-[[lights]]
-type = "quad"
-origin = [-0.5, 2.5, -0.5]
-edge_u = [1.0, 0.0, 0.0]
-edge_v = [0.0, 0.0, 1.0]
-radiance = [2.0, 2.0, 2.0]
-"#;
 
 #[test]
 fn same_scene_and_seed_give_a_bit_identical_exr_on_1_and_2_threads() {
