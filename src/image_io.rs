@@ -208,15 +208,27 @@ mod tests {
         let path = dir.join("a.exr");
         write(&img, &path, 0.0).unwrap();
         assert_eq!(read_exr(&path).unwrap(), img);
-        let bad = dir.join("missing-dir").join("b.png");
-        assert!(write(&img, &bad, 0.0).is_err());
-        assert!(
-            std::fs::read_dir(&dir).unwrap().all(|e| !e
-                .unwrap()
-                .file_name()
-                .to_string_lossy()
-                .ends_with(".tmp"))
+        let before = std::fs::read(&path).unwrap();
+        // a write that fails after its temporary file exists (half of it written) leaves the
+        // existing output untouched and no temporary file
+        let failed = write_atomically(&path, |tmp| {
+            std::fs::write(tmp, &before[..before.len() / 2]).unwrap();
+            assert!(tmp.exists(), "the temporary file was created");
+            Err(Error::Input("encoder gave up".into()))
+        });
+        assert!(failed.is_err());
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            before,
+            "the old output survives"
         );
+        let names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, ["a.exr"], "nothing else is left");
+        // and a write that cannot start (no directory) fails cleanly
+        assert!(write(&img, &dir.join("missing-dir").join("b.png"), 0.0).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

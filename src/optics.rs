@@ -80,8 +80,19 @@ mod tests {
     }
 
     #[test]
-    fn beer_lambert_multiplies_over_segments() {
-        let a = Vec3A::new(0.5, 1.0, 2.0);
+    fn beer_lambert_is_the_known_transmittance() {
+        // T = exp(-a d): a = ln 2 per metre halves the light every metre, exactly; the f32
+        // exponential is within a few ulps (a relative 1e-6 allows 8)
+        let a = Vec3A::new(std::f32::consts::LN_2, 1.0, 2.0);
+        for d in [0.0f32, 0.25, 1.0, 3.0] {
+            let t = beer_lambert(a, d);
+            let want = Vec3A::new(0.5f32.powf(d), (-d).exp(), (-2.0 * d).exp());
+            assert!(
+                ((t - want) / want).abs().max_element() < 1e-6,
+                "d {d}: {t} vs {want}"
+            );
+        }
+        // and it multiplies over segments, and a clear medium passes everything
         let whole = beer_lambert(a, 0.3);
         let parts = beer_lambert(a, 0.1) * beer_lambert(a, 0.2);
         assert!((whole - parts).abs().max_element() < 1e-6);

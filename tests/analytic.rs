@@ -224,7 +224,7 @@ intensity = [3.0, 3.0, 3.0]
 }
 
 #[test]
-fn rays_parallel_to_and_grazing_a_plane_give_no_nan() {
+fn rays_grazing_a_plane_give_no_nan_and_the_analytic_radiance() {
     for eye_height in [0.0f32, 1e-6, 1e-3] {
         let text = format!(
             r#"
@@ -263,7 +263,41 @@ intensity = [5.0, 5.0, 5.0]
             img.pixels.iter().all(|p| p.is_finite()),
             "eye height {eye_height}: non-finite pixel"
         );
-        assert!(img.pixels.iter().any(|p| p.max_element() > 0.0));
+        if eye_height == 0.0 {
+            continue; // the eye in the plane sees it edge-on only: nothing to compare
+        }
+        // where the plane is seen at 3 degrees or more (hits within 20 eye heights), every
+        // pixel is albedo / pi * I cos / r^2 of its centre's hit point: the footprint is then
+        // under 1 cm, 3 m from the light, so the box filter differs from the centre value by
+        // well under 1e-3 relative (second order); 64 samples leave nothing else to average, and
+        // 5e-3 allows for the f32 hit point at grazing incidence
+        let mut s = scene(&text.replace("spp = 4", "spp = 64"));
+        s.settings.spp = 64;
+        let img = render(&s);
+        let light = Vec3A::new(0.0, 2.0, -3.0);
+        let mut checked = 0;
+        for j in 0..20 {
+            for i in 0..40 {
+                let ray = s.camera.ray(i as f32 + 0.5, j as f32 + 0.5, 40, 20);
+                let t = -ray.origin.y / ray.direction.y;
+                if !(t > 0.0 && t * ray.direction.length() < 20.0 * eye_height) {
+                    continue;
+                }
+                let p = ray.origin + ray.direction * t;
+                let to_light = light - p;
+                let want = 0.5 / PI * 5.0 * to_light.y / to_light.length().powi(3);
+                let got = img.at(i, j).x;
+                assert!(
+                    (got / want - 1.0).abs() < 5e-3,
+                    "eye height {eye_height}, pixel ({i}, {j}): got {got}, want {want}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(
+            checked > 100,
+            "eye height {eye_height}: {checked} pixels checked"
+        );
     }
 }
 

@@ -101,6 +101,11 @@ fn compare_writes_images_metrics_and_a_page_whose_wipe_slider_works() {
     );
     let page = out.join("index.html");
     let Some(dom) = dump_dom(&page, "wipe=25", &dir.join("profile-a")) else {
+        // CI must check the page: .ci/run installs chromium and sets CI
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set but no chromium runs here: the compare page's browser check cannot be made (apt-get install chromium)"
+        );
         eprintln!("skipped the browser check: no chromium installed (apt-get install chromium)");
         return;
     };

@@ -179,36 +179,47 @@ fn every_integrators_error_falls_with_its_budget() {
 }
 
 #[test]
-fn forward_only_error_on_caustic_pixels_does_not_fall() {
+fn forward_only_error_on_caustic_pixels_does_not_fall_while_two_pass_converges() {
+    // The truth and the caustic pixels both come from an independent integrator (light
+    // tracing, first diffuse vertex only: the paths two-pass models), not from two-pass, so
+    // neither assertion holds by construction: forward-only stays far from the truth there
+    // however many samples it takes, and two-pass gets close.
     let s = scene(BALL);
-    let reference = two_pass(&s, 2_000_000, 11);
-    let forward = arvo::eye_pass::render(&s, None, &|| {});
-    // caustic pixels: where the lightmap adds at least half as much again
-    let caustic: Vec<bool> = reference
+    let truth = light_trace(&s, 16_000_000, 5, 1, &|| {});
+    let mut flat = scene(BALL);
+    flat.settings.spp = 64;
+    let forward = arvo::eye_pass::render(&flat, None, &|| {});
+    let caustic: Vec<bool> = truth
         .pixels
         .iter()
         .zip(&forward.pixels)
-        .map(|(r, f)| r.x > 1.5 * f.x + 1e-3)
+        .map(|(t, f)| t.x > 1.5 * f.x + 1e-3)
         .collect();
     assert!(caustic.iter().filter(|&&c| c).count() > 5);
-    let mut s2 = scene(BALL);
     let errors: Vec<f64> = [1u32, 4, 16, 64]
         .iter()
         .map(|&spp| {
-            s2.settings.spp = spp;
+            flat.settings.spp = spp;
             compare(
-                &arvo::eye_pass::render(&s2, None, &|| {}),
-                &reference,
+                &arvo::eye_pass::render(&flat, None, &|| {}),
+                &truth,
                 Some(&caustic),
             )
             .relmse
         })
         .collect();
     assert!(
-        errors.iter().all(|&e| e > 0.1),
-        "forward-only cannot see caustics: {errors:?}"
+        errors[3] > 0.8 * errors[0],
+        "forward-only does not converge: {errors:?}"
     );
-    assert!(errors[3] > 0.8 * errors[0], "{errors:?}");
+    // two-pass with 2M photons: its relMSE there (0.25 measured: the truth's photon noise on
+    // these few bright pixels and the lightmap's blur of the sharp focus) stays well below
+    // forward-only's (0.96: the caustic missing); a missing lightmap gives forward-only's
+    let tp = compare(&two_pass(&s, 2_000_000, 11), &truth, Some(&caustic)).relmse;
+    assert!(
+        tp < 0.5 * errors[3],
+        "two-pass {tp} vs forward-only {errors:?}"
+    );
 }
 
 /// Runs every method on `text` with small budgets: each must finish within `limit`, give finite

@@ -84,6 +84,14 @@ fn text(s: &str) -> AttributeValue {
     AttributeValue::Text(Text::from(s))
 }
 
+/// Most bytes of texel data a lightmap file may declare: far above any layout arvo makes
+/// (6 Mi texels of 44 bytes; adaptive ones within their budget), far below what would exhaust
+/// memory when a damaged header is believed.
+const MAX_DECODED_BYTES: u128 = 8 << 30;
+/// Longest side of a stored patch image (grids are at most 2048; adaptive leaves' near-square
+/// images within the largest budget stay below this).
+const MAX_LAYER_SIDE: usize = 1 << 16;
+
 /// Largest flux quantum a file may state (W): far above any real one, far below overflow.
 const MAX_QUANTUM: f64 = 1e30;
 
@@ -206,6 +214,24 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
     let bad = |m: String| Error::input(path, format!("not a valid arvo lightmap: {m}"));
     if !path.is_file() {
         return Err(Error::input(path, "cannot read lightmap: no such file"));
+    }
+    // the decoder allocates what the header declares before it reads a byte: bound that first
+    let meta = guarded(|| exr::meta::MetaData::read_from_file(path, false))
+        .ok_or_else(|| bad("the EXR decoder failed on its header".into()))?
+        .map_err(|e| bad(e.to_string()))?;
+    let declared: u128 = meta
+        .headers
+        .iter()
+        .map(|h| h.layer_size.area() as u128 * h.channels.bytes_per_pixel as u128)
+        .sum();
+    let widest = meta
+        .headers
+        .iter()
+        .map(|h| h.layer_size.width().max(h.layer_size.height()));
+    if declared > MAX_DECODED_BYTES || widest.max().unwrap_or(0) > MAX_LAYER_SIDE {
+        return Err(bad(format!(
+            "its header declares {declared} bytes of texels (at most {MAX_DECODED_BYTES}, layers at most {MAX_LAYER_SIDE} a side)"
+        )));
     }
     let image = guarded(|| read_layers(path))
         .ok_or_else(|| bad("the EXR decoder failed on it".into()))?
