@@ -12,11 +12,12 @@ fn scenes() -> PathBuf {
 }
 
 #[test]
-fn same_scene_and_seed_give_a_bit_identical_exr_on_1_and_2_threads() {
+fn same_scene_and_seed_give_a_bit_identical_exr_on_any_thread_count() {
+    // 1, 2, and counts that divide neither the tiles nor the photon batches evenly
     let dir = temp_dir("threads");
     let scene = scenes().join("cornell_glass.toml");
     let mut files = Vec::new();
-    for threads in ["1", "2"] {
+    for threads in ["1", "2", "3", "7"] {
         let out = dir.join(format!("t{threads}.exr"));
         let o = arvo(&[
             "render",
@@ -37,7 +38,9 @@ fn same_scene_and_seed_give_a_bit_identical_exr_on_1_and_2_threads() {
         files.push(std::fs::read(&out).unwrap());
     }
     assert!(files[0].len() > 1000);
-    assert!(files[0] == files[1], "1-thread and 2-thread EXRs differ");
+    for (k, f) in files.iter().enumerate().skip(1) {
+        assert!(*f == files[0], "EXR {k} differs from the 1-thread one");
+    }
 }
 
 #[test]
@@ -62,6 +65,17 @@ fn renders_png_and_exr_from_a_scene_file() {
     let img = arvo::image_io::read_exr(&dir.join("g.exr")).unwrap();
     assert_eq!((img.width, img.height), (64, 48));
     assert!(img.pixels.iter().all(|p| p.is_finite()) && img.pixels.iter().any(|p| p.x > 0.0));
+    // the PNG is the same render tone-mapped: each byte is exactly tone_map of the EXR's
+    // radiance at the scene's exposure (0), pixel for pixel
+    let png = image::open(dir.join("g.png")).unwrap().to_rgb8();
+    assert_eq!(png.dimensions(), (64, 48));
+    for (x, y, p) in png.enumerate_pixels() {
+        let want = img
+            .at(x, y)
+            .to_array()
+            .map(|v| arvo::image_io::tone_map(v, 0.0));
+        assert_eq!(p.0, want, "pixel ({x}, {y})");
+    }
 }
 
 /// Writes `text` as a scene, renders it, and checks for exit 2, `message` and no output.
@@ -264,27 +278,117 @@ fn degenerate_triangles_are_skipped_with_a_warning_count() {
 }
 
 #[test]
-fn help_explains_every_render_flag() {
-    let o = arvo(&["render", "--help"]);
-    let help = String::from_utf8_lossy(&o.stdout);
-    for flag in [
-        "--output",
-        "--spp",
-        "--width",
-        "--height",
-        "--seed",
-        "--threads",
-        "--forward-only",
-        "--quiet",
-        "--exposure",
-        "--adaptive",
-        "--lightmap-budget",
-        "--noise-target",
+fn help_explains_every_flag_of_every_command() {
+    // clap lists every flag it knows whether or not it has a doc comment: the check is that
+    // each one (and each argument) comes with a sentence, in every command's --help
+    for command in [
+        "render", "light", "inspect", "merge", "diff", "compare", "sweep",
     ] {
-        assert!(help.contains(flag), "render --help lacks {flag}");
+        let o = arvo(&[command, "--help"]);
+        assert!(o.status.success());
+        let help = String::from_utf8_lossy(&o.stdout);
+        let lines: Vec<&str> = help.lines().collect();
+        let mut entries = 0;
+        for (k, line) in lines.iter().enumerate() {
+            let t = line.trim_start();
+            // flags (`-o, --output <OUTPUT>`) and arguments (`<SCENE>`), not the `- value: ...`
+            // lines that list an enum's possible values
+            let flag = t.starts_with("--") || t.starts_with('-') && !t.starts_with("- ");
+            let is_entry = line.starts_with("  ") && (flag || t.starts_with('<'));
+            if !is_entry {
+                continue;
+            }
+            entries += 1;
+            // the description follows on the same line or on the next, indented further
+            let (name, rest) = t.split_once("  ").unwrap_or((t, ""));
+            let text = if rest.trim().is_empty() {
+                lines.get(k + 1).map_or("", |l| l.trim())
+            } else {
+                rest.trim()
+            };
+            assert!(
+                text.split_whitespace().count() >= 2 && !text.starts_with('-'),
+                "arvo {command} --help: {name} has no description"
+            );
+        }
+        assert!(
+            entries >= 3,
+            "arvo {command} --help lists {entries} entries"
+        );
     }
     let o = arvo(&["--help"]);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("render"));
+    let top = String::from_utf8_lossy(&o.stdout);
+    for command in [
+        "render", "light", "inspect", "merge", "diff", "compare", "sweep",
+    ] {
+        assert!(top.contains(command), "arvo --help lacks {command}");
+    }
+}
+
+#[test]
+fn many_shards_in_any_order_and_runs_of_other_seeds_merge_exactly() {
+    let dir = temp_dir("merge-many");
+    let scene = dir.join("good.toml");
+    std::fs::write(&scene, GOOD).unwrap();
+    let path = |name: &str| dir.join(format!("{name}.exr"));
+    let shoot = |name: &str, extra: &[&str]| {
+        let mut args = vec!["--photons", "100000"];
+        args.extend_from_slice(extra);
+        let o = light(&scene, &path(name), &args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    shoot("whole", &["--seed", "4"]);
+    for i in 0..3 {
+        shoot(
+            &format!("s{i}"),
+            &["--seed", "4", "--shard", &format!("{i}/3")],
+        );
+    }
+    // three shards, merged out of order, are the whole run byte for byte
+    let merge = |inputs: &[&str], out: &str| {
+        let mut args = vec!["merge".to_string()];
+        args.extend(
+            inputs
+                .iter()
+                .map(|i| path(i).to_string_lossy().into_owned()),
+        );
+        args.extend([
+            "-o".into(),
+            path(out).to_string_lossy().into_owned(),
+            "--quiet".into(),
+        ]);
+        arvo(&args.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    assert!(merge(&["s2", "s0", "s1"], "merged").status.success());
+    assert_eq!(
+        std::fs::read(path("whole")).unwrap(),
+        std::fs::read(path("merged")).unwrap()
+    );
+    // a run of another seed adds its photons and every texel's flux quanta exactly
+    shoot("other", &["--seed", "5"]);
+    assert!(merge(&["whole", "other"], "seeds").status.success());
+    let read = |name: &str| arvo::lightmap::read(&path(name)).unwrap().0;
+    let (a, b, sum) = (read("whole"), read("other"), read("seeds"));
+    assert_eq!(sum.photons, a.photons + b.photons);
+    for t in 0..sum.quanta.len() {
+        for c in 0..3 {
+            assert_eq!(
+                sum.quanta[t][c],
+                a.quanta[t][c] + b.quanta[t][c],
+                "texel {t}"
+            );
+        }
+        assert_eq!(sum.counts[t], a.counts[t] + b.counts[t]);
+    }
+    assert_eq!(sum.batches.len(), 2, "both seeds' streams are recorded");
+    // the same photons twice are refused, naming the file and the batches
+    let o = merge(&["seeds", "s1"], "twice");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("s1.exr") && err.contains("photon batches"),
+        "{err}"
+    );
 }
 
 /// Runs `arvo light` on `scene` into `out` with extra flags.
@@ -628,6 +732,22 @@ fn diff_prints_the_metrics_as_json_and_refuses_mismatched_sizes() {
             && (all["mean_ratio"].as_f64().unwrap() - 1.0).abs() < 0.05
     );
     assert_eq!(all["pixels"], 48 * 36);
+    // the JSON is the library's metrics of the same two images, to the printed digits
+    let want = arvo::metrics::compare(
+        &arvo::image_io::read_exr(&a).unwrap(),
+        &arvo::image_io::read_exr(&b).unwrap(),
+        None,
+    );
+    let close = |key: &str, v: f64| {
+        let got = all[key].as_f64().unwrap();
+        assert!(
+            (got - v).abs() <= 1e-9 * v.abs().max(1.0),
+            "{key}: {got} vs {v}"
+        );
+    };
+    close("rmse", want.rmse);
+    close("relmse", want.relmse);
+    close("mean_ratio", want.mean_ratio);
     let o = arvo(&["diff", a.to_str().unwrap(), a.to_str().unwrap()]);
     let same: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(
