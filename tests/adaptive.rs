@@ -246,3 +246,87 @@ fn adaptive_lightmaps_do_not_depend_on_the_thread_count() {
         assert_eq!(p.tree, q.tree);
     }
 }
+
+#[test]
+fn adaptive_trees_are_two_to_one_balanced() {
+    // leaves that share an edge differ by at most one level, on a tree the mirror's sharp
+    // caustic edge refines deeply (3 levels below the fixed texels)
+    let mut s = scene(&floor_scene(0.05, MIRROR, -1.0));
+    let (layout, lm, _) = shoot(&mut s, 1 << 22, 4, Some(default_adaptive()));
+    let (tree, _) = lit_tree(&layout, &lm);
+    let leaves: Vec<([f64; 4], u32)> = tree
+        .leaf_cells()
+        .into_iter()
+        .map(|c| (c.rect(tree.w, tree.h), c.depth))
+        .collect();
+    assert!(
+        leaves.iter().map(|l| l.1).max() >= Some(2),
+        "refined at all"
+    );
+    let mut pairs = 0;
+    for (i, (a, da)) in leaves.iter().enumerate() {
+        for (b, db) in &leaves[i + 1..] {
+            // they share an edge: touching on one axis, overlapping with length on the other
+            let touch_x = a[2] == b[0] || b[2] == a[0];
+            let touch_y = a[3] == b[1] || b[3] == a[1];
+            let overlap_y = a[1].max(b[1]) < a[3].min(b[3]);
+            let overlap_x = a[0].max(b[0]) < a[2].min(b[2]);
+            if (touch_x && overlap_y) || (touch_y && overlap_x) {
+                pairs += 1;
+                assert!(
+                    da.abs_diff(*db) <= 1,
+                    "neighbours at depths {da} and {db}: {a:?} {b:?}"
+                );
+            }
+        }
+    }
+    assert!(pairs > 100, "{pairs} neighbouring pairs");
+}
+
+#[test]
+fn a_noise_target_keeps_every_lit_split_above_its_photon_floor() {
+    // noise target F: no cell is split for its own light into children of fewer than 1/F^2
+    // expected photons on average. With F = 0.1 (100 each, 400 for the four) the run's own
+    // photons in any four lit sibling leaves stay above 300 (5 sigma of Poisson noise below
+    // 400); dark siblings come only from the 2:1 balance, which splits a neighbour whatever it
+    // holds. The default target splits much further, into lit groups with fewer.
+    let mut s = scene(&floor_scene(0.05, MIRROR, -1.0));
+    let lit_sibling_sums = |s: &mut Scene, target: f64| -> Vec<u64> {
+        let (layout, lm, _) = shoot(s, 1 << 20, 4, Some(Adaptive::from_mb(64.0, target)));
+        let (tree, first) = lit_tree(&layout, &lm);
+        let mut groups: std::collections::BTreeMap<(u32, u32, u32), (u32, u64)> =
+            Default::default();
+        for (k, c) in tree
+            .leaf_cells()
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.depth > 0)
+        {
+            let g = groups.entry((c.depth, c.x / 2, c.y / 2)).or_default();
+            (g.0, g.1) = (g.0 + 1, g.1 + lm.counts[first + k] as u64);
+        }
+        groups
+            .values()
+            .filter(|g| g.0 == 4 && g.1 > 0)
+            .map(|g| g.1)
+            .collect()
+    };
+    let strict = lit_sibling_sums(&mut s, 0.1);
+    let loose = lit_sibling_sums(&mut s, 1.0);
+    assert!(
+        strict.len() > 20,
+        "the caustic edge is still refined: {strict:?}"
+    );
+    let least = strict.iter().min().copied().unwrap_or(0);
+    assert!(
+        least >= 300,
+        "four lit siblings with {least} photons under a target of 0.1"
+    );
+    let thin = loose.iter().filter(|&&c| c < 300).count();
+    assert!(
+        loose.len() > 3 * strict.len() && thin > loose.len() / 4,
+        "target 1 splits further: {} lit groups, {thin} under 300, against {}",
+        loose.len(),
+        strict.len()
+    );
+}

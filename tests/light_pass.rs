@@ -413,3 +413,25 @@ fn specular_planes_and_lightless_scenes() {
     assert_eq!(ledger, Ledger::default());
     assert!(lm.quanta.iter().all(|q| *q == [0; 3]));
 }
+
+#[test]
+fn texels_beyond_the_budget_coarsen_with_a_warning() {
+    // 1 mm texels on the 2 m floor would be 2 x 2000^2 = 8M texels, over the 6 Mi budget: the
+    // size grows until the layout fits, and the scene says so
+    let s = scene(&common::floor_scene(0.001, common::BALL, 2.0));
+    assert!(s.layout.texels() <= 6 << 20, "{} texels", s.layout.texels());
+    assert!(s.layout.texel_size > 0.001, "{}", s.layout.texel_size);
+    let warning = s
+        .warnings
+        .iter()
+        .find(|w| w.contains("lightmap.texel_size"));
+    let w = warning.unwrap_or_else(|| panic!("no coarsening warning in {:?}", s.warnings));
+    assert!(
+        w.contains(&format!("using {:.4} m", s.layout.texel_size)),
+        "{w}"
+    );
+    // and a size that fits is kept, silently
+    let fits = scene(&common::floor_scene(0.01, common::BALL, 2.0));
+    assert_eq!(fits.layout.texel_size, 0.01);
+    assert!(fits.warnings.iter().all(|w| !w.contains("texel_size")));
+}

@@ -9,8 +9,9 @@
 //! D less its expected noise), while splitting adds variance 3/4 s Q (the pilot is independent
 //! of the run's photons). So a cell is split when D > 3/4 Q (1 + 1/s) plus `SIGNIFICANCE`
 //! standard deviations of D under uniformity (sqrt(6)/4 Q), judged at the children and, for
-//! structure finer than them, at the grandchildren; never below `noise_target` (each child
-//! must expect 1/target^2 photons) nor more than `FINER` levels under the fixed texel size.
+//! structure finer than them, at the grandchildren; never for its own light below
+//! `noise_target` (each child must expect 1/target^2 photons; the 2:1 balance may still split
+//! a dark neighbour) nor more than `FINER` levels under the fixed texel size.
 
 use super::Layout;
 use super::quadtree::{Cell, Quadtree};
