@@ -150,11 +150,17 @@ fn every_integrators_error_falls_with_its_budget() {
             .iter()
             .map(|i| compare(i, &reference, Some(&mask)).rmse)
             .collect();
-        // a trend: each doubling of budget helps overall, noise allowed between neighbours
-        assert!(
-            e[3] < 0.7 * e[0] && e[2] < e[0] && e[3] < e[1],
-            "{name}: {e:?}"
-        );
+        // Monte Carlo error falls as budget^-1/2: each 4x step halves it (0.50-0.54 measured
+        // for two-pass and light tracing; path tracing's stratified samples do better, 0.36-
+        // 0.58), and 64x leaves 1/8 plus the reference's own noise: sqrt((1/64 + r) / (1 + r))
+        // for a reference of 1/r times the first budget, 0.13-0.14 here. Bars: 0.625 a step
+        // and 0.2 overall (25 % and 45 % slack for the error estimates' own noise). Two-pass
+        // is judged against a longer two-pass run, so this is its variance alone; its bias is
+        // judged against light tracing elsewhere.
+        for k in 0..3 {
+            assert!(e[k + 1] < 0.625 * e[k], "{name}: step {k}: {e:?}");
+        }
+        assert!(e[3] < 0.2 * e[0], "{name}: {e:?}");
     };
     let photons = [20_000u64, 80_000, 320_000, 1_280_000];
     falls(
