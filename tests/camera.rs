@@ -126,8 +126,15 @@ intensity = [3.0, 3.0, 3.0]
         .map(|k| *k == arvo::aov::HitKind::Diffuse)
         .collect();
     let m = arvo::metrics::compare(&lt, &pt, Some(&mask));
+    // both unbiased: they must differ by no more than their own noise, measured by a second
+    // independent run of each (two runs differ by twice one run's relMSE against the truth);
+    // 1.3x allows the scatter of a relMSE estimated over the image's diffuse pixels
+    let lt2 = light_trace(&s, 3_000_000, 3, u32::MAX, &|| {});
+    let pt2 = path_trace(&s, 512, 4, &|| {});
+    let noise = arvo::metrics::compare(&lt, &lt2, Some(&mask)).relmse / 2.0
+        + arvo::metrics::compare(&pt, &pt2, Some(&mask)).relmse / 2.0;
+    assert!(m.relmse < 1.3 * noise, "{m:?} against their noise {noise}");
     assert!((m.mean_ratio - 1.0).abs() < 0.02, "{m:?}");
-    assert!(m.relmse < 0.03, "{m:?}");
 }
 
 #[test]

@@ -113,9 +113,18 @@ radiance = [10.0, 10.0, 10.0]
     let s = scene(&text.replace("type = \"box\"\nmaterial = \"white\"\ncenter = [0.0, 1.0, 0.0]\nsize = [2.0, 2.0, 2.0]", "type = \"box\"\nmaterial = \"white\"\ncenter = [0.0, 1.0, -0.2]\nsize = [2.0, 2.0, 2.4]").replace("position = [0.0, 1.0, 3.4]", "position = [0.0, 1.0, 0.9]").replace("fov = 40.0", "fov = 80.0"));
     let lt = light_trace(&s, 2_000_000, 1, u32::MAX, &|| {});
     let pt = path_trace(&s, 256, 2, &|| {});
-    let m = compare(&lt, &pt, Some(&diffuse_mask(&s)));
+    let mask = diffuse_mask(&s);
+    let m = compare(&lt, &pt, Some(&mask));
+    // both are unbiased: what separates them is their own noise, measured by a second run of
+    // each (the relMSE of two independent runs is twice one run's, against the truth)
+    let lt2 = light_trace(&s, 2_000_000, 3, u32::MAX, &|| {});
+    let pt2 = path_trace(&s, 256, 4, &|| {});
+    let noise =
+        compare(&lt, &lt2, Some(&mask)).relmse / 2.0 + compare(&pt, &pt2, Some(&mask)).relmse / 2.0;
+    // the estimate of a relMSE over ~1000 pixels scatters by a few percent: 1.3x the noise
+    // would already be a bias of about half the noise's size
+    assert!(m.relmse < 1.3 * noise, "{m:?} against their noise {noise}");
     assert!((m.mean_ratio - 1.0).abs() < 0.02, "{m:?}");
-    assert!(m.relmse < 0.02, "{m:?}");
 }
 
 #[test]
