@@ -93,13 +93,7 @@ fn refinement_never_loses_flux() {
 #[test]
 fn smooth_light_through_an_index_one_ball_stays_coarse_and_unbiased() {
     let mut s = scene(&floor_scene(0.02, BALL, 2.0));
-    let (layout, lm, _) = shoot(&mut s, 1 << 21, 3, Some(default_adaptive()));
-    let tree = layout.patches[0]
-        .tree
-        .as_ref()
-        .expect("the floor is adaptive");
     let fixed_area = s.layout.areas[0] as f64;
-    let e = lm.irradiance(&layout.areas);
     let want = |u: f64, v: f64| {
         let (x, z) = (-1.0 + 2.0 * u, 1.0 - 2.0 * v);
         3.0 * 2.0 / (x * x + z * z + 4.0).powf(1.5)
@@ -113,32 +107,45 @@ fn smooth_light_through_an_index_one_ball_stays_coarse_and_unbiased() {
             .map(|&(u, v)| (-1.0 + 2.0 * u).hypot(1.0 - 2.0 * v))
             .fold(0.0, f64::max)
     };
+    // one run has only a dozen lit leaves: the z-scores of eight independent runs (each its
+    // own pilot and tree) are pooled, so the band on their mean square can be derived
     let (mut n, mut z2, mut area) = (0, 0.0, 0.0);
-    let first = layout.patches[0].first;
-    for (i, c) in tree.leaf_cells().iter().enumerate() {
-        let r = c.rect(tree.w, tree.h);
-        if radius(r) >= r_max {
-            continue;
+    for seed in 3..11 {
+        let (layout, lm, _) = shoot(&mut s, 1 << 21, seed, Some(default_adaptive()));
+        let tree = layout.patches[0]
+            .tree
+            .as_ref()
+            .expect("the floor is adaptive");
+        let e = lm.irradiance(&layout.areas);
+        let first = layout.patches[0].first;
+        for (i, c) in tree.leaf_cells().iter().enumerate() {
+            let r = c.rect(tree.w, tree.h);
+            if radius(r) >= r_max {
+                continue;
+            }
+            // every lit leaf's irradiance within 5 sigma of the analytic mean over it
+            let t = first + i;
+            let expected = rect_mean(r, want);
+            let sigma = expected / (lm.counts[t] as f64).sqrt();
+            let z = (e[t].x as f64 - expected) / sigma;
+            assert!(
+                z.abs() < 5.0,
+                "seed {seed}, leaf {c:?}: E = {} vs {expected} ({z:.1} sigma)",
+                e[t].x
+            );
+            z2 += z * z;
+            n += 1;
+            area += layout.areas[t] as f64;
         }
-        // every lit leaf's irradiance within 5 sigma of the analytic mean over it
-        let t = first + i;
-        let expected = rect_mean(r, want);
-        let sigma = expected / (lm.counts[t] as f64).sqrt();
-        let z = (e[t].x as f64 - expected) / sigma;
-        assert!(
-            z.abs() < 5.0,
-            "leaf {c:?}: E = {} vs {expected} ({z:.1} sigma)",
-            e[t].x
-        );
-        z2 += z * z;
-        n += 1;
-        area += layout.areas[t] as f64;
     }
-    assert!(n >= 8, "only {n} leaves inside the lit disc");
+    // the mean of n squared z-scores has standard deviation sqrt(2 / n): 3.5 of them either
+    // side of 1 (a false failure about once in 2000 runs of other seeds)
+    assert!(n >= 60, "only {n} leaves inside the lit disc");
     let chi = z2 / n as f64;
+    let band = 3.5 * (2.0 / n as f64).sqrt();
     assert!(
-        (0.5..1.6).contains(&chi),
-        "mean squared z-score {chi} over {n} leaves"
+        (chi - 1.0).abs() < band,
+        "mean squared z-score {chi} over {n} leaves (1 +- {band:.2})"
     );
     // smooth light: the disc's leaves are far coarser than the fixed texels
     let mean = area / n as f64;
