@@ -202,6 +202,34 @@ fn parallel_and_grazing_rays_terminate_without_nan() {
         if t.is_finite() {
             assert!(torus.eval(r.origin + r.direction * t).abs() < 1e-4);
         }
+        // the analytic answer: the ray at height y meets the tube where its outer rim of
+        // radius R + a, a = sqrt(r^2 - y^2), crosses the line z = z0, at x = -sqrt((R+a)^2 - z0^2)
+        let z0 = r.origin.z as f64;
+        let a2 = 0.25f64.powi(2) - (y as f64).powi(2);
+        let depth = (0.25 - y as f64).abs();
+        if depth < 2e-5 {
+            continue; // within the tolerance of the tangent: hit or miss are both right
+        }
+        let hit = (a2 > 0.0)
+            .then(|| (1.0 + a2.sqrt()).powi(2) - z0 * z0)
+            .filter(|&q| q > 0.0);
+        match hit {
+            None => assert!(
+                t.is_infinite(),
+                "y {y}, z {z0}: hit at {t} where nothing is"
+            ),
+            Some(q) => {
+                let want = 3.0 - q.sqrt();
+                // the march stops within 5e-6 of the surface in field value; at grazing incidence
+                // the ray meets the surface at a cosine of about a / r, so along the ray that is
+                // 5e-6 r / a (allowed 20x, and 1e-5 for f32 positions)
+                let tol = 1e-4 * 0.25 / a2.sqrt() + 1e-5;
+                assert!(
+                    (t as f64 - want).abs() < tol,
+                    "y {y}, z {z0}: hit at {t}, analytic {want} (tolerance {tol:.1e})"
+                );
+            }
+        }
     }
 }
 
