@@ -208,6 +208,7 @@ impl Level {
     /// Nearest (t, slot) in `(ray.tmin, ray.tmax)`.
     #[inline]
     fn intersect(&self, ray: &Ray) -> Option<(f32, u32)> {
+        let ray = &positive_zeros(ray);
         let shear = RayShear::new(ray);
         let mut best = (ray.tmax, u32::MAX);
         if let Some(bvh) = &self.bvh {
@@ -231,6 +232,7 @@ impl Level {
 
     #[inline]
     fn occluded(&self, ray: &Ray) -> bool {
+        let ray = &positive_zeros(ray);
         let shear = RayShear::new(ray);
         if self.shapes[self.bounded..]
             .iter()
@@ -241,6 +243,22 @@ impl Level {
         self.bvh.as_ref().is_some_and(|bvh| {
             !bvh.ray_traverse_miss(*ray, |r, slot| self.shapes[slot].intersect(r, &shear))
         })
+    }
+}
+
+/// `ray` with every -0.0 of its direction made +0.0. obvhs takes a ray's octant from
+/// `d < 0.0` but its inverse direction from the sign bit, so a -0.0 component (a negated axis,
+/// e.g. the shadow ray toward a light shining straight down) made it miss flat boxes.
+#[inline]
+fn positive_zeros(ray: &Ray) -> Ray {
+    let d = ray.direction;
+    if d.to_array()
+        .iter()
+        .any(|c| c.to_bits() == (-0.0f32).to_bits())
+    {
+        Ray::new(ray.origin, d + Vec3A::ZERO, ray.tmin, ray.tmax)
+    } else {
+        *ray
     }
 }
 

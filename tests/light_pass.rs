@@ -6,6 +6,7 @@ use arvo::light_pass::{self, Ledger};
 use arvo::lightmap::{self, Lightmap, Mapping};
 use arvo::scene::Scene;
 use common::scene;
+use glam::Vec3A;
 
 fn shoot(s: &Scene, photons: u64, seed: u64, shard: (u64, u64)) -> (Lightmap, Ledger) {
     let (lighting, ledger) = common::shoot(s, photons, seed, shard);
@@ -434,4 +435,89 @@ fn texels_beyond_the_budget_coarsen_with_a_warning() {
     let fits = scene(&common::floor_scene(0.01, common::BALL, 2.0));
     assert_eq!(fits.layout.texel_size, 0.01);
     assert!(fits.warnings.iter().all(|w| !w.contains("texel_size")));
+}
+
+/// For each texel of the diffuse floor at y = 0 that a 400 x 400 grid of points over [-1, 1]^2
+/// finds by casting rays down onto it through the scene's own BVH and lightmap lookup (so any
+/// patch mapping will do): the mean of `want(x, z)` over its points, their number and their
+/// largest distance from the axis.
+fn texel_means(
+    s: &Scene,
+    want: impl Fn(f32, f32) -> f32,
+) -> std::collections::BTreeMap<usize, (f64, usize, f32)> {
+    let mut out: std::collections::BTreeMap<usize, (f64, usize, f32)> = Default::default();
+    let k = 400;
+    for j in 0..k {
+        for i in 0..k {
+            let x = -1.0 + 2.0 * (i as f32 + 0.5) / k as f32;
+            let z = -1.0 + 2.0 * (j as f32 + 0.5) / k as f32;
+            // from just above the floor (the ball above never intervenes), straight down: -Y has
+            // -0.0 components, which made obvhs miss flat boxes before `positive_zeros`
+            let ray = obvhs::ray::Ray::new(Vec3A::new(x, 1e-3, z), -Vec3A::Y, 0.0, 1.0);
+            let Some(hit) = s.accel.intersect(&ray, 0.0) else {
+                continue;
+            };
+            let sh = s.accel.surface(&ray, &hit);
+            let shape = s.accel.shape(&sh);
+            let Some((patch, u, v)) = s.layout.coords(shape, &sh.info, sh.local_p, true) else {
+                continue;
+            };
+            let e = out
+                .entry(s.layout.texel(patch, sh.info.local, u, v))
+                .or_default();
+            *e = (e.0 + want(x, z) as f64, e.1 + 1, e.2.max(x.hypot(z)));
+        }
+    }
+    for e in out.values_mut() {
+        e.0 /= e.1 as f64;
+    }
+    out
+}
+
+#[test]
+fn per_triangle_mesh_lightmaps_hold_the_analytic_irradiance() {
+    // the floor as an OBJ of two triangles, each split into n^2 sub-triangle texels, under the
+    // index-1.0 ball and point light: each texel inside the lit disc within 5 sigma of
+    // I h / r^3 averaged over it, and the mean squared z-score within 3.5 sqrt(2 / n) of 1
+    let dir = common::temp_dir("mesh-lightmap");
+    let obj = "v -1 0 1\nv 1 0 1\nv 1 0 -1\nv -1 0 -1\nf 1 2 3\nf 1 3 4\n";
+    std::fs::write(dir.join("floor.obj"), obj).unwrap();
+    let text = pass_through().replace(
+        "[[shapes]]\ntype = \"quad\"\nmaterial = \"floor\"\norigin = [-1.0, 0.0, 1.0]\nedge_u = [2.0, 0.0, 0.0]\nedge_v = [0.0, 0.0, -2.0]",
+        "[[shapes]]\ntype = \"mesh\"\nmaterial = \"floor\"\nfile = \"floor.obj\"",
+    );
+    assert!(text.contains("floor.obj"));
+    let s = arvo::scene::parse(&text, &dir.join("scene.toml")).unwrap();
+    let p = &s.layout.patches[0];
+    let Mapping::Triangles { n, count } = p.mapping else {
+        panic!("a mesh patch, got {:?}", p.mapping)
+    };
+    assert_eq!(count, 2);
+    assert!(n >= 4, "0.1 m texels split each 2.8 m^2 triangle: n = {n}");
+    let (lm, _) = shoot(&s, 1 << 21, 5, (0, 1));
+    let e = lm.irradiance(&s.layout.areas);
+    let want = |x: f32, z: f32| 3.0 * 2.0 / (x * x + z * z + 4.0).powf(1.5);
+    // the cone toward the ball lights a disc of radius 2 tan 30 degrees
+    let r_max = 2.0 * 30f32.to_radians().tan() * 0.98;
+    let (mut checked, mut z2) = (0, 0.0);
+    for (t, (mean, points, r)) in texel_means(&s, want) {
+        if r > r_max || points < 20 {
+            continue;
+        }
+        let z = (e[t].x as f64 - mean) / (mean / (lm.counts[t] as f64).sqrt());
+        assert!(
+            z.abs() < 5.0,
+            "texel {t}: {} vs {mean} ({z:.1} sigma)",
+            e[t].x
+        );
+        z2 += z * z;
+        checked += 1;
+    }
+    assert!(checked > 50, "{checked} texels");
+    let chi = z2 / checked as f64;
+    let band = 3.5 * (2.0 / checked as f64).sqrt();
+    assert!(
+        (chi - 1.0).abs() < band,
+        "mean squared z {chi} over {checked} texels"
+    );
 }
