@@ -304,7 +304,12 @@ intensity = [5.0, 5.0, 5.0]
 /// A 1 m white quad at z = 0 from x = `x0` (y from -0.5) in 2 mm texels, seen head-on from
 /// z = 3 through 25 mm pixels at 16 samples with `seed`; `extra` adds shapes.
 fn fine_texel_quad(x0: f32, seed: u64, extra: &str) -> arvo::scene::Scene {
-    scene(&format!(
+    scene(&quad_scene_text(x0, seed, extra))
+}
+
+/// The text of `fine_texel_quad`'s scene.
+fn quad_scene_text(x0: f32, seed: u64, extra: &str) -> String {
+    format!(
         r#"
 [render]
 width = 32
@@ -327,7 +332,7 @@ origin = [{x0}, -0.5, 0.0]
 edge_u = [1.0, 0.0, 0.0]
 edge_v = [0.0, 1.0, 0.0]
 {extra}"#
-    ))
+    )
 }
 
 /// A lightmap on `s`'s first patch (`fine_texel_quad`'s quad, from x = `x0`) of `e(texel x, texel y, texel centre's world x)`, zero elsewhere.
@@ -357,17 +362,29 @@ fn a_lightmap_finer_than_the_pixel_is_box_filtered_without_bias_and_with_less_no
     // 16 samples (6 mm film cells): the box filter over a pixel gives E = 1. A lookup at each
     // sample's point alone leaves a per-pixel rms of 1/12 (the bilinear checkerboard's spread
     // 1/3 over 16 samples); averaging 2 x 2 points within each sample's film cell halves it.
-    let s = fine_texel_quad(-0.5, 0, "");
-    let field = quad_lightmap(&s, -0.5, |x, y, _| if (x + y) % 2 == 0 { 2.0 } else { 0.0 });
-    let img = common::render_with(&s, field);
-    let e: Vec<f64> = img.pixels.iter().map(|p| (p.x * PI) as f64).collect();
-    let mean = e.iter().sum::<f64>() / e.len() as f64;
-    let rms = (e.iter().map(|v| (v - 1.0).powi(2)).sum::<f64>() / e.len() as f64).sqrt();
-    assert!((mean - 1.0).abs() < 0.01, "mean irradiance {mean}, want 1");
-    assert!(
-        rms < 0.06,
-        "per-pixel rms {rms}: point lookups alone give 1/12"
+    // The same for an infinite plane, whose lightmap is its square region's texel grid (about
+    // 2 mm once the 4 m region is coarsened to the texel budget).
+    let quad = fine_texel_quad(-0.5, 0, "");
+    let plane_text = quad_scene_text(-0.5, 0, "").replace(
+        "type = \"quad\"\nmaterial = \"white\"\norigin = [-0.5, -0.5, 0.0]\nedge_u = [1.0, 0.0, 0.0]\nedge_v = [0.0, 1.0, 0.0]",
+        "type = \"plane\"\nmaterial = \"white\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]",
     );
+    assert!(plane_text.contains("plane"));
+    for (what, s) in [("quad", quad), ("plane", scene(&plane_text))] {
+        let field = quad_lightmap(&s, -0.5, |x, y, _| if (x + y) % 2 == 0 { 2.0 } else { 0.0 });
+        let img = common::render_with(&s, field);
+        let e: Vec<f64> = img.pixels.iter().map(|p| (p.x * PI) as f64).collect();
+        let mean = e.iter().sum::<f64>() / e.len() as f64;
+        let rms = (e.iter().map(|v| (v - 1.0).powi(2)).sum::<f64>() / e.len() as f64).sqrt();
+        assert!(
+            (mean - 1.0).abs() < 0.01,
+            "{what}: mean irradiance {mean}, want 1"
+        );
+        assert!(
+            rms < 0.06,
+            "{what}: per-pixel rms {rms}: point lookups alone give 1/12"
+        );
+    }
 }
 
 #[test]
