@@ -144,10 +144,18 @@ fn two_pass_and_light_tracing_agree_on_diffuse_pixels_as_budgets_grow() {
         errors[1].relmse < 0.9 * errors[0].relmse && errors[2].relmse < 1.02 * errors[1].relmse,
         "{errors:?}"
     );
-    // the bound at the largest budget: what is left is the 16M-photon light tracer's own noise,
-    // the one-texel blur of the lightmap at the caustic's sharp edge, and the light that leaves
-    // the floor and returns through the ball (which two-pass does not model)
-    assert!(errors[2].relmse < 0.016, "{errors:?}");
+    // the bound at the largest budget: the 16M-photon light tracer's own noise (measured by a
+    // second, independent reference: two runs differ by twice one run's relMSE; 0.0031 here)
+    // plus the model's bias, which more photons do not remove (errors[1] and errors[2] agree):
+    // the lightmap's blur at the caustic's sharp edge and the light that leaves the floor and
+    // returns through the ball, which two-pass does not model (the 0.9 % deficit of the mean
+    // ratio). That bias measured 0.0036; 0.005 allows it 40 % and fails if it doubles.
+    let reference2 = light_trace(&s, 16_000_000, 13, u32::MAX, &|| {});
+    let noise = compare(&reference, &reference2, Some(&mask)).relmse / 2.0;
+    assert!(
+        errors[2].relmse < noise + 0.005,
+        "{errors:?} against the reference's noise {noise}"
+    );
 }
 
 #[test]
