@@ -69,7 +69,7 @@ pub struct LightPassReport {
 pub struct Rendered {
     /// The image.
     pub image: Image,
-    /// The lighting the eye pass read (two-pass, unless forward-only).
+    /// The lighting a light pass made for this render (the caller has any it gave).
     pub lighting: Option<Lighting>,
     /// The light pass, when one ran.
     pub light_pass: Option<LightPassReport>,
@@ -93,11 +93,9 @@ pub fn render(scene: &Scene, integrator: &Integrator, progress: &dyn Progress) -
             };
             two_pass(scene, &opts, progress)?
         }
-        Integrator::TwoPass(Lightmaps::Given(lighting)) => Rendered {
-            image: eye(scene, Some(lighting), progress),
-            lighting: Some(lighting.clone()),
-            light_pass: None,
-        },
+        Integrator::TwoPass(Lightmaps::Given(lighting)) => {
+            image_only(eye(scene, Some(lighting), progress))
+        }
         Integrator::TwoPass(Lightmaps::Off) => image_only(eye(scene, None, progress)),
         Integrator::LightTrace { diffuse_depth } => {
             progress.start("light tracing", reference::LIGHT_TRACE_CHUNKS, "chunks");

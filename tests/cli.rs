@@ -3,9 +3,8 @@
 
 mod common;
 
-use common::{GOOD, arvo, temp_dir};
+use common::{GOOD, arvo, light, temp_dir};
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 fn scenes() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
@@ -389,19 +388,6 @@ fn many_shards_in_any_order_and_runs_of_other_seeds_merge_exactly() {
         err.contains("s1.exr") && err.contains("photon batches"),
         "{err}"
     );
-}
-
-/// Runs `arvo light` on `scene` into `out` with extra flags.
-fn light(scene: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "light",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--quiet",
-    ];
-    args.extend_from_slice(extra);
-    arvo(&args)
 }
 
 #[test]

@@ -262,17 +262,7 @@ fn light(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
     let scene = dir.join("good.toml");
     std::fs::write(&scene, GOOD).unwrap();
     let out = dir.join(format!("{name}.exr"));
-    let mut args = vec![
-        "light",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--photons",
-        "40000",
-        "--quiet",
-    ];
-    args.extend_from_slice(extra);
-    let o = arvo(&args);
+    let o = common::light(&scene, &out, &[&["--photons", "40000"], extra].concat());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
 }

@@ -7,7 +7,7 @@ use crate::lightmap::adaptive::{Adaptive, coarsest_bytes};
 use std::path::Path;
 
 /// Values that replace the scene file's (None or false: keep the file's).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Overrides {
     /// Image width (alone, the height follows the scene's aspect ratio).
     pub width: Option<u32>,
@@ -34,34 +34,6 @@ pub struct Overrides {
 }
 
 impl Overrides {
-    /// True when nothing is overridden.
-    fn is_empty(&self) -> bool {
-        let Overrides {
-            width,
-            height,
-            spp,
-            seed,
-            exposure,
-            photons,
-            texel_size,
-            adaptive,
-            lightmap_budget,
-            noise_target,
-            fixed_texels,
-        } = self;
-        width.is_none()
-            && height.is_none()
-            && spp.is_none()
-            && seed.is_none()
-            && exposure.is_none()
-            && photons.is_none()
-            && texel_size.is_none()
-            && !adaptive
-            && lightmap_budget.is_none()
-            && noise_target.is_none()
-            && !fixed_texels
-    }
-
     /// Applies the overrides (all but the texel size, which the layout is built with) to `scene`.
     fn apply(&self, scene: &mut Scene) {
         let s = &mut scene.settings;
@@ -102,7 +74,7 @@ impl Overrides {
 /// Reads and builds the scene at `path` with `overrides`, and validates the result.
 pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scene> {
     let mut scene = build::load_with(path, overrides.texel_size)?;
-    if !overrides.is_empty() {
+    if *overrides != Overrides::default() {
         overrides.apply(&mut scene);
         let checked = scene.settings.validate().and(scene.light.validate());
         checked.map_err(|m| Error::input(path, format!("{m} (after command-line overrides)")))?;

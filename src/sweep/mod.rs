@@ -179,7 +179,7 @@ pub fn run(
         caustic: compare(img, reference, Some(&caustic)),
     };
     let mut runs = Vec::new();
-    for (kind, mut scene) in plan(scene_at, opts, log)? {
+    for (kind, mut scene) in plan(scene_at, base, opts, log)? {
         // a ladder of budgets growing 4x, stopped before a run would pass max_seconds
         let mut budget = kind.first_budget();
         for rung in 1.. {
@@ -216,13 +216,15 @@ pub fn run(
 
 /// The curves to sweep, each with its own scene: two-pass at twice, once and half the scene's
 /// texel size (a size the texel budget coarsened onto one already planned is left out) and
-/// adaptive; then, unless two-pass only, forward-only, light tracing and path tracing.
+/// adaptive (on `base`, the scene as loaded); then, unless two-pass only, forward-only, light
+/// tracing and path tracing.
 fn plan(
     scene_at: &dyn Fn(Option<f32>) -> Result<Scene>,
+    mut base: Scene,
     opts: &SweepOptions,
     log: &dyn Fn(&str),
 ) -> Result<Vec<(Method, Scene)>> {
-    let default_texel = scene_at(None)?.layout.texel_size;
+    let default_texel = base.layout.texel_size;
     let mut plan: Vec<(Method, Scene)> = Vec::new();
     for texel in [2.0 * default_texel, default_texel, 0.5 * default_texel] {
         let mut s = scene_at(Some(texel))?;
@@ -240,9 +242,8 @@ fn plan(
         }
         plan.push((Method::FixedTexels(size), s));
     }
-    let mut adaptive = scene_at(None)?;
-    adaptive.light.adaptive = Some(opts.adaptive);
-    plan.push((Method::Adaptive, adaptive));
+    base.light.adaptive = Some(opts.adaptive);
+    plan.push((Method::Adaptive, base));
     if !opts.two_pass_only {
         for m in [
             Method::ForwardOnly,

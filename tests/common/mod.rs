@@ -135,3 +135,16 @@ edge_u = [1.0, 0.0, 0.0]
 edge_v = [0.0, 0.0, 1.0]
 radiance = [2.0, 2.0, 2.0]
 "#;
+
+/// Runs `arvo light` on `scene` into `out` with extra flags.
+pub fn light(scene: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "light",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    arvo(&args)
+}
