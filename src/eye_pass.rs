@@ -3,15 +3,13 @@
 //! lecture's adaptive cut-off on each branch's weight.
 
 use crate::accel::{Arrival, STATIC};
-use crate::direct_light;
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
 use crate::lightmap::Irradiance;
 use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
-use crate::sampling::{
-    FIRST_LIGHT_DIM, LENS_DIM, PathSample, PixelSampler, hash_2d, mix64, stream,
-};
+use crate::sampling::{FIRST_LIGHT_DIM, LENS_DIM, PathSample, PixelSampler, stream};
 use crate::scene::{Material, Scene};
+use crate::{direct_light, footprint};
 use glam::Vec3A;
 use obvhs::ray::Ray;
 use std::f32::consts::FRAC_1_PI;
@@ -34,22 +32,12 @@ pub fn render(
     )
 }
 
-/// Sub-points per side that the lightmap is averaged over within a camera sample's film cell
-/// at a directly seen flat surface (2: four lookups per sample).
-const FOOTPRINT_SIDE: u32 = 2;
-
-/// Mixed into the seed for the footprint points' jitter.
-const FOOTPRINT_SALT: u64 = 0xF00D_5EED_CE11_u64;
-
-/// The film cell a camera sample is jittered in (film coordinates), its lens sample and the
-/// key of its footprint points' jitter (drawn apart from the pixel's stream, so two-pass and
-/// forward-only trace the same camera paths).
+/// The film cell a camera sample is jittered in (film coordinates) and its lens sample.
 struct Stratum {
     x: f32,
     y: f32,
     side: f32,
     lens: (f32, f32),
-    key: u64,
 }
 
 /// Per-render state of the eye pass.
@@ -64,7 +52,6 @@ impl EyePass<'_> {
         let s = &self.scene.settings;
         let pixel = (y as u64) << 32 | x as u64;
         let mut sampler = PixelSampler::new(stream(s.seed, pixel), s.spp);
-        let footprint_key = mix64(mix64(s.seed ^ FOOTPRINT_SALT) ^ pixel) << 20;
         let (spectral, moving) = (self.scene.spectral, self.scene.motion_blur);
         let mut sum = Vec3A::ZERO;
         for k in 0..s.spp {
@@ -83,7 +70,6 @@ impl EyePass<'_> {
                 y: y as f32 + cy,
                 side,
                 lens,
-                key: footprint_key ^ ((k as u64) << 2),
             };
             // with dispersion each sample carries one wavelength (weighted back to RGB), with
             // motion blur one time
@@ -172,13 +158,10 @@ impl EyePass<'_> {
     }
 
     /// Irradiance the light pass left at a diffuse point (zero when forward-only). Seen
-    /// directly on a flat, static surface whose texel under the camera sample's film cell
-    /// (`stratum`) is smaller than the cell projected onto it, it is the mean over 2x2
-    /// stratified points of the cell, each projected onto the surface's plane, where the camera
-    /// sees the surface there at shutter fraction `time`, and the hit point's own value where
-    /// not. Both the choice (made per cell, from its centre) and the stand-in keep the
-    /// expectation of the hit-point lookup, the box filter over the pixel: a caustic sharper
-    /// than the cell costs less noise and no extra camera rays, only visibility tests.
+    /// directly on a static surface (`stratum`: the camera sample's film cell), it is the
+    /// exact film-space mean of the texels over the cell (`footprint::mean`): a caustic sharper
+    /// than the cell costs no noise and no extra camera rays, only a visibility ray per
+    /// quarter of the cell, at shutter fraction `time`.
     #[inline]
     fn caustic(&self, arrival: &Arrival, stratum: Option<&Stratum>, time: f32) -> Vec3A {
         let Some(lighting) = self.lighting else {
@@ -187,50 +170,39 @@ impl EyePass<'_> {
         let (layout, e) = (lighting.layout(), lighting.texels());
         let (sh, front) = (&arrival.sh, arrival.front);
         let shape = self.scene.accel.shape(sh);
-        let local = sh.info.local;
         let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.local_p, front) else {
             return Vec3A::ZERO;
         };
-        let own = layout.filtered(e, patch, local, u, v);
-        let Some(st) = stratum.filter(|_| shape.is_flat() && sh.mover == STATIC) else {
-            return own;
+        let smooth = layout.filtered(e, patch, sh.info.local, u, v);
+        let Some(st) = stratum.filter(|_| sh.mover == STATIC) else {
+            return smooth;
         };
-        let (s, camera, ng) = (&self.scene.settings, &self.scene.camera, arrival.ng);
-        // film point -> (ray origin, unit direction, distance, texel coords) where its ray meets
-        // the surface
-        let onto = |fx: f32, fy: f32| {
-            let (o, dir) = camera.film_ray(fx, fy, s.width, s.height, st.lens);
-            let t = (sh.p - o).dot(ng) / dir.dot(ng);
-            let len = dir.length();
-            (t > 0.0 && t.is_finite())
-                .then(|| layout.flat_coords(shape, &sh.info, o + t * dir, front))
-                .flatten()
-                .map(|c| (o, dir / len, t * len, c))
+        let Some(chart) = layout.chart(shape, &sh.info, sh.p, arrival.ng, front) else {
+            return smooth;
         };
-        let half = 0.5 * st.side;
-        let fine = onto(st.x + half, st.y + half).is_none_or(|(_, d, dist, (p, u, v))| {
-            let cell = camera.pixel_footprint(d, dist, d.dot(ng).abs(), s.width, s.height);
-            cell * st.side * st.side > layout.areas[layout.texel(p, local, u, v)]
-        });
-        if !fine {
-            return own;
-        }
-        let sub = st.side / FOOTPRINT_SIDE as f32;
-        let mut sum = Vec3A::ZERO;
-        for i in 0..FOOTPRINT_SIDE * FOOTPRINT_SIDE {
-            let (jx, jy) = hash_2d(st.key ^ i as u64);
-            let fx = st.x + ((i % FOOTPRINT_SIDE) as f32 + jx) * sub;
-            let fy = st.y + ((i / FOOTPRINT_SIDE) as f32 + jy) * sub;
-            let seen = onto(fx, fy).filter(|&(o, d, dist, _)| {
-                // hidden behind something nearer (a silhouette in the cell): not seen
-                let sight = Ray::new(o, d, 0.0, dist * (1.0 - 1e-4));
-                !self.scene.accel.occluded(&sight, time)
-            });
-            sum += seen.map_or(own, |(_, _, _, (p, u, v))| {
-                layout.filtered(e, p, local, u, v)
-            });
-        }
-        sum / (FOOTPRINT_SIDE * FOOTPRINT_SIDE) as f32
+        let own = e[layout.texel(patch, sh.info.local, u, v)];
+        let (s, accel) = (&self.scene.settings, &self.scene.accel);
+        let rays = self.scene.camera.film_rays(s.width, s.height, st.lens);
+        let cell = footprint::Cell {
+            x: st.x,
+            y: st.y,
+            side: st.side,
+        };
+        footprint::mean(layout, e, &chart, rays, cell, own, |o, d, dist| {
+            if chart.exact {
+                // the point is on the primitive: seen unless something nearer hides it
+                !accel.occluded(&Ray::new(o, d, 0.0, dist * (1.0 - 1e-4)), time)
+            } else {
+                // a tangent-plane point: seen where the sight ray meets this primitive's side
+                accel
+                    .arrive(&Ray::new(o, d, 0.0, f32::INFINITY), time)
+                    .is_some_and(|a| {
+                        (a.sh.info.patch, a.sh.info.local, a.front)
+                            == (sh.info.patch, sh.info.local, front)
+                    })
+            }
+        })
+        .unwrap_or(smooth)
     }
 }
 

@@ -10,6 +10,7 @@ pub mod direct_light; // irradiance from the lights through shadow rays
 pub mod error; // the error type; input errors map to exit status 2
 pub mod eye_pass; // Whitted recursion from the camera
 pub mod false_colour; // false-colour maps and labelled colour bars
+pub mod footprint; // exact film-space means of a lightmap over a camera sample's film cell
 pub mod geometry; // ray-shape intersection
 pub mod image_io; // EXR / PNG frames, tone mapping, atomic writes
 pub mod light; // light sources: units, shadow-ray light, emission, aimed photons

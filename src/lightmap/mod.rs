@@ -12,7 +12,7 @@ mod store;
 
 pub use files::{merge_files, read_for};
 pub use hash::SceneHash;
-pub use layout::{Layout, Mapping, Patch, padded_size};
+pub use layout::{Chart, Domain, Layout, Mapping, Patch, padded_size};
 pub use store::{Header, PatchMeta, StoredPatch, read, write, write_patches};
 
 use glam::Vec3A;

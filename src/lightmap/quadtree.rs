@@ -24,6 +24,16 @@ pub struct Quadtree {
     depth: u32,
 }
 
+/// What a node is: a leaf and its texel, or an inner node and the index of its first child
+/// (children follow in the order (0,0), (1,0), (0,1), (1,1) of their cells).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Node {
+    /// A leaf holding this texel.
+    Leaf(usize),
+    /// An inner node whose four children start at this node index.
+    Inner(usize),
+}
+
 /// A node: its level below the roots and its cell (x, y) on that level's `w 2^d` x `h 2^d` grid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Cell {
@@ -93,6 +103,17 @@ impl Quadtree {
             self.nodes[slot] = LEAF | self.leaves;
             self.leaves += 1;
             self.depth = self.depth.max(cell.depth);
+        }
+    }
+
+    /// Node `i` (the roots are nodes 0..w h, row-major).
+    #[inline]
+    pub fn node(&self, i: usize) -> Node {
+        let n = self.nodes[i];
+        if n & LEAF != 0 {
+            Node::Leaf((n & !LEAF) as usize)
+        } else {
+            Node::Inner(n as usize)
         }
     }
 

@@ -3,7 +3,7 @@
 
 use super::build::checks::{self, Checked};
 use super::file::CameraFile;
-use glam::Vec3A;
+use glam::{DVec3, Vec3A};
 use obvhs::ray::Ray;
 
 /// A pinhole or thin-lens camera. `fov` is the full horizontal field of view across the film's
@@ -169,6 +169,31 @@ impl Camera {
         (origin, self.position + dir * self.focus_distance - origin)
     }
 
+    /// The rays of `film_ray` for lens sample `lens`, in affine form and double precision.
+    pub fn film_rays(&self, width: u32, height: u32, lens: (f32, f32)) -> FilmRays {
+        let t = self.tan_half_fov as f64;
+        let per_pixel = 2.0 * t / width as f64;
+        let (fwd, right, up) = (
+            self.forward.as_dvec3(),
+            self.right.as_dvec3(),
+            self.up.as_dvec3(),
+        );
+        let d0 = fwd - t * right + t * (height as f64 / width as f64) * up;
+        let (dx, dy) = (per_pixel * right, -per_pixel * up);
+        if self.lens_radius <= 0.0 {
+            let origin = self.position.as_dvec3();
+            return FilmRays { origin, d0, dx, dy };
+        }
+        let origin = self.lens_point(lens).as_dvec3();
+        let focus = self.focus_distance as f64;
+        FilmRays {
+            origin,
+            d0: self.position.as_dvec3() + focus * d0 - origin,
+            dx: focus * dx,
+            dy: focus * dy,
+        }
+    }
+
     /// The lens point (m) that `lens` (a point of the unit square) maps to.
     #[inline]
     pub fn lens_point(&self, lens: (f32, f32)) -> Vec3A {
@@ -229,6 +254,28 @@ impl Camera {
     ) -> f32 {
         let cos_axis = dir.dot(self.forward).max(1e-3);
         self.pixel_area(width, height) * cos_axis.powi(3) * dist * dist / cos_surface.max(1e-3)
+    }
+}
+
+/// The camera rays through every film point for one lens point: origin and a direction
+/// (not normalised) affine in film position (pixels), as `Camera::film_ray` gives them.
+#[derive(Clone, Copy, Debug)]
+pub struct FilmRays {
+    /// Origin of every ray (the lens point).
+    pub origin: DVec3,
+    /// Direction through film point (0, 0).
+    pub d0: DVec3,
+    /// Change of direction per pixel to the right.
+    pub dx: DVec3,
+    /// Change of direction per pixel down.
+    pub dy: DVec3,
+}
+
+impl FilmRays {
+    /// Direction through film point (x, y).
+    #[inline]
+    pub fn at(&self, x: f64, y: f64) -> DVec3 {
+        self.d0 + x * self.dx + y * self.dy
     }
 }
 

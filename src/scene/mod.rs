@@ -12,7 +12,7 @@ mod settings;
 
 pub use crate::light::Light;
 pub use build::{load, parse, parse_with};
-pub use camera::Camera;
+pub use camera::{Camera, FilmRays};
 pub use file::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET};
 pub use material::Material;
 pub use mesh::{Mesh, load_obj, placement};

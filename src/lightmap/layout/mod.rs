@@ -6,9 +6,12 @@
 //! finds the texel of a surface point.
 
 mod build;
+mod chart;
 mod lookup;
 
 use super::FINER;
+pub use chart::{Chart, Domain};
+
 use super::quadtree::Quadtree;
 use crate::geometry::Quad;
 
