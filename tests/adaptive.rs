@@ -147,7 +147,16 @@ fn smooth_light_through_an_index_one_ball_stays_coarse_and_unbiased() {
         (chi - 1.0).abs() < band,
         "mean squared z-score {chi} over {n} leaves (1 +- {band:.2})"
     );
-    // smooth light: the disc's leaves are far coarser than the fixed texels
+    // smooth light: the disc's leaves are far coarser than the fixed texels. Derivation: a
+    // cell of side L with N pilot photons under a relative gradient g has children whose
+    // counts differ by +-N g L / 16, a spread D = N^2 g^2 L^2 / 64 against its uniform mean
+    // 0.75 N and deviation 0.61 N; the split rule needs D above mean + 2 deviations (~2 N),
+    // so N g^2 L^2 > 128. Here N = rho L^2 with rho = 2^19 pilot photons over the 4.2 m^2
+    // disc (1.25e5 / m^2) and g <= 0.61 / m (E ~ (r^2 + 4)^-1.5, r <= 1.04 m): leaves stay
+    // above L = (128 / (rho g^2))^(1/4) = 0.23 m, 130 fixed texels' area, where the
+    // gradient alone decides. The 2:1 balance grades them down toward the finely refined
+    // rim, which pulls the mean over the disc down (measured: 15 x); 3x fails if
+    // the disc were refined to within two levels of the fixed texels.
     let mean = area / n as f64;
     assert!(
         mean > 3.0 * fixed_area,
@@ -183,7 +192,13 @@ fn a_sharp_caustic_edge_is_refined_and_the_flat_inside_is_not() {
         "of {} leaves that straddle the edge only {fine} are under half a fixed texel ({fixed_side} m)",
         edge.len()
     );
-    // the smooth inside (its irradiance falls 10 % towards the edge) stays far coarser
+    // the smooth inside stays far coarser. Derivation as in the disc test above: the inside's
+    // irradiance falls 10 % over 0.5 m (g <= 0.3 / m) under rho = 2^20 pilot photons over the
+    // 1.9 m^2 square (5.5e5 / m^2), so only leaves under (128 / (rho g^2))^(1/4) = 0.23 m
+    // would split for the gradient; edge leaves are at most 0.025 m (checked above). The 2:1
+    // balance lets sizes double per neighbour from the edge, so leaves 0.19 m or more inside
+    // it may be 0.1 to 0.2 m: 4 to 8x the edge's (measured: 6.0 x); 4x fails if
+    // the inside were refined like the edge.
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (mean_inside, mean_edge) = (mean(&inside), mean(&edge));
     assert!(

@@ -319,6 +319,28 @@ mod tests {
     }
 
     #[test]
+    fn film_rays_are_film_ray_in_affine_form() {
+        let pin =
+            Camera::look_at(Vec3A::ZERO, Vec3A::new(0.3, -0.2, -1.0), Vec3A::Y, 50.0).unwrap();
+        for cam in [pin, pin.with_lens(0.05, 2.0)] {
+            for lens in [(0.5, 0.5), (0.1, 0.8)] {
+                let rays = cam.film_rays(200, 100, lens);
+                for (x, y) in [(0.0, 0.0), (37.25, 81.5), (200.0, 100.0)] {
+                    let (o, d) = cam.film_ray(x, y, 200, 100, lens);
+                    let (o2, d2) = (
+                        rays.origin.as_vec3a(),
+                        rays.at(x as f64, y as f64).as_vec3a(),
+                    );
+                    assert!(
+                        (o - o2).length() < 1e-6 && (d - d2).length() < 1e-5,
+                        "{d} {d2}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn concentric_map_stays_in_the_disc_and_covers_it_evenly() {
         let n = 64;
         let mut inner = 0;
