@@ -92,7 +92,7 @@ fn the_light_pass_reflects_about_interpolated_vertex_normals() {
     // A point light 1 m above a 0.4 m horizontal mirror (y = 0) whose normals lean toward -x;
     // photons reflect about the leaning normal to a ceiling at y = 3. The flux-weighted mean x
     // of the ceiling's lightmap must be where those reflections land on average (integrated
-    // here over the mirror, weighted by the light's irradiance on it), about -1.3 m; about
+    // here over the mirror, weighted by the light's irradiance on it), about -1.1 m; about
     // the face normal it would be 0. Tolerance: photon noise on the mean (spread 0.3 m over
     // about 10^6 photons: 3e-4) and the 1 cm texels' rounding (a few 1e-3) are far below 0.02.
     let (shape, dir) = mirror_mesh("smooth-light", 'y', 0.4, true);
