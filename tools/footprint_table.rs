@@ -38,21 +38,23 @@ struct Args {
     /// Timed renders per spp (the median is printed; errors are identical across repeats).
     #[arg(long, default_value_t = 1)]
     repeats: usize,
-    /// Also render forward-only at each spp and print its caustic-pixel RMSE against
-    /// forward-only at the largest spp: the eye pass's sampling error without any lightmap
-    /// (direct light, shadows, edges), which footprints cannot remove.
+    /// Also print each spp's sampling error alone: caustic-pixel RMSE of two-pass against
+    /// two-pass at the largest spp (same lightmap), and of forward-only against forward-only
+    /// at the largest spp (direct light, shadows, edges: what footprints cannot remove).
     #[arg(long)]
-    forward: bool,
+    sampling: bool,
 }
 
 fn main() -> arvo::Result<()> {
     let args = Args::parse();
-    let extra = if args.forward {
-        " forward-only sampling RMSE |"
+    let (extra, rule) = if args.sampling {
+        (
+            " two-pass sampling RMSE | forward-only sampling RMSE |",
+            "---:|---:|",
+        )
     } else {
-        ""
+        ("", "")
     };
-    let rule = if args.forward { "---:|" } else { "" };
     println!("| scene | spp | caustic RMSE | diffuse RMSE | eye pass (s) |{extra}");
     println!("|---|---:|---:|---:|---:|{rule}");
     for path in &args.scenes {
@@ -78,13 +80,17 @@ fn main() -> arvo::Result<()> {
         let (lighting, _) = shoot(&scene, &opts, &Silent)?;
         let irradiance = lighting.irradiance();
         let name = path.file_stem().unwrap_or_default().to_string_lossy();
-        let forward_at = |scene: &mut arvo::scene::Scene, spp: u32| {
+        let render_at = |scene: &mut arvo::scene::Scene, spp: u32, lit: bool| {
             scene.settings.spp = spp;
-            eye_pass::render(scene, None, &|| {})
+            eye_pass::render(scene, lit.then_some(&irradiance), &|| {})
         };
-        let forward_best = args
-            .forward
-            .then(|| forward_at(&mut scene, args.spp.iter().copied().max().unwrap_or(1)));
+        let most = args.spp.iter().copied().max().unwrap_or(1);
+        let best = args.sampling.then(|| {
+            (
+                render_at(&mut scene, most, true),
+                render_at(&mut scene, most, false),
+            )
+        });
         for &spp in &args.spp {
             scene.settings.spp = spp;
             let mut times = Vec::new();
@@ -98,12 +104,16 @@ fn main() -> arvo::Result<()> {
             let image = image.expect("at least one render");
             let c = metrics::compare(&image, &model, Some(&caustic));
             let d = metrics::compare(&image, &model, Some(&diffuse));
-            let forward = forward_best.as_ref().map_or(String::new(), |best| {
-                let f = forward_at(&mut scene, spp);
-                format!(" {:.4} |", metrics::compare(&f, best, Some(&caustic)).rmse)
+            let sampling = best.as_ref().map_or(String::new(), |(two, forward)| {
+                let f = render_at(&mut scene, spp, false);
+                format!(
+                    " {:.4} | {:.4} |",
+                    metrics::compare(&image, two, Some(&caustic)).rmse,
+                    metrics::compare(&f, forward, Some(&caustic)).rmse
+                )
             });
             println!(
-                "| {name} | {spp} | {:.4} | {:.4} | {:.2} |{forward}",
+                "| {name} | {spp} | {:.4} | {:.4} | {:.2} |{sampling}",
                 c.rmse,
                 d.rmse,
                 times[times.len() / 2]
