@@ -106,7 +106,7 @@ impl EyePass<'_> {
                     * FRAC_1_PI
                     * (direct_light::irradiance(scene, sh.p, ng, ns, smp.time, |i| {
                         sampler.get_2d(smp.k, FIRST_LIGHT_DIM + i)
-                    }) + self.caustic(&arrival, stratum, smp.time))
+                    }) + self.lightmap(&arrival, stratum, smp.time))
             }
             Material::Mirror { reflectance } => {
                 let w = weight * reflectance;
@@ -157,16 +157,45 @@ impl EyePass<'_> {
         }
     }
 
-    /// Irradiance the light pass left at a diffuse point (zero when forward-only). Seen
+    /// Irradiance the light pass left at a diffuse point: caustic plus indirect (zero when
+    /// forward-only).
+    #[inline]
+    fn lightmap(&self, arrival: &Arrival, stratum: Option<&Stratum>, time: f32) -> Vec3A {
+        let Some(lighting) = self.lighting else {
+            return Vec3A::ZERO;
+        };
+        self.caustic(lighting, arrival, stratum, time) + self.indirect(lighting, arrival)
+    }
+
+    /// The indirect part of the lightmap at a diffuse point: its smooth (bilinear) lookup on
+    /// its own coarse texels, which share the lightmap's patches and (u, v).
+    #[inline]
+    fn indirect(&self, lighting: &Irradiance, arrival: &Arrival) -> Vec3A {
+        let Some(indirect) = lighting.indirect() else {
+            return Vec3A::ZERO;
+        };
+        let (layout, sh) = (indirect.layout(), &arrival.sh);
+        let shape = self.scene.accel.shape(sh);
+        layout
+            .coords(shape, &sh.info, sh.local_p, arrival.front)
+            .map_or(Vec3A::ZERO, |(patch, u, v)| {
+                layout.filtered(indirect.texels(), patch, sh.info.local, u, v)
+            })
+    }
+
+    /// The caustic part of the lightmap at a diffuse point. Seen
     /// directly on a static surface (`stratum`: the camera sample's film cell), it is the
     /// exact film-space mean of the texels over the cell (`footprint::mean`): a caustic sharper
     /// than the cell costs no noise and no extra camera rays, only a visibility ray per
     /// quarter of the cell, at shutter fraction `time`.
     #[inline]
-    fn caustic(&self, arrival: &Arrival, stratum: Option<&Stratum>, time: f32) -> Vec3A {
-        let Some(lighting) = self.lighting else {
-            return Vec3A::ZERO;
-        };
+    fn caustic(
+        &self,
+        lighting: &Irradiance,
+        arrival: &Arrival,
+        stratum: Option<&Stratum>,
+        time: f32,
+    ) -> Vec3A {
         let (layout, e) = (lighting.layout(), lighting.texels());
         let (sh, front) = (&arrival.sh, arrival.front);
         let shape = self.scene.accel.shape(sh);

@@ -65,6 +65,14 @@ pub struct LightPassReport {
     pub seconds: f64,
 }
 
+/// The indirect light a render made (`scene.light.indirect`), with its pass's report.
+pub struct IndirectLight {
+    /// Its texels and flux.
+    pub lighting: Lighting,
+    /// Its photons' ledger and time.
+    pub report: LightPassReport,
+}
+
 /// A rendered image and the lighting it was rendered with.
 pub struct Rendered {
     /// The image.
@@ -73,6 +81,8 @@ pub struct Rendered {
     pub lighting: Option<Lighting>,
     /// The light pass, when one ran.
     pub light_pass: Option<LightPassReport>,
+    /// The indirect light, when the scene asks for it.
+    pub indirect: Option<IndirectLight>,
 }
 
 /// Renders `scene` (its settings and photon budget) with `integrator`.
@@ -83,6 +93,7 @@ pub fn render(scene: &Scene, integrator: &Integrator, progress: &dyn Progress) -
         image,
         lighting: None,
         light_pass: None,
+        indirect: None,
     };
     Ok(match integrator {
         Integrator::TwoPass(Lightmaps::Shoot) => {
@@ -94,9 +105,21 @@ pub fn render(scene: &Scene, integrator: &Integrator, progress: &dyn Progress) -
             two_pass(scene, &opts, progress)?
         }
         Integrator::TwoPass(Lightmaps::Given(lighting)) => {
-            image_only(eye(scene, Some(lighting), progress))
+            // stored lightmaps hold the caustic part; the indirect part is made now
+            let opts = LightPassOptions {
+                photons: scene.light.photons,
+                seed: s.seed,
+                shard: (0, 1),
+            };
+            let indirect = shoot_indirect(scene, &opts, progress);
+            Rendered {
+                image: eye(scene, Some(lighting), indirect.as_ref(), progress),
+                lighting: None,
+                light_pass: None,
+                indirect,
+            }
         }
-        Integrator::TwoPass(Lightmaps::Off) => image_only(eye(scene, None, progress)),
+        Integrator::TwoPass(Lightmaps::Off) => image_only(eye(scene, None, None, progress)),
         Integrator::LightTrace { diffuse_depth } => {
             progress.start("light tracing", reference::LIGHT_TRACE_CHUNKS, "chunks");
             let image =
@@ -123,10 +146,35 @@ pub fn two_pass(
     progress: &dyn Progress,
 ) -> Result<Rendered> {
     let (lighting, light_pass) = shoot(scene, opts, progress)?;
+    let indirect = shoot_indirect(scene, opts, progress);
     Ok(Rendered {
-        image: eye(scene, Some(&lighting), progress),
+        image: eye(scene, Some(&lighting), indirect.as_ref(), progress),
         lighting: Some(lighting),
         light_pass: Some(light_pass),
+        indirect,
+    })
+}
+
+/// The indirect light of `opts`'s photons where the scene asks for it, reported to `progress`.
+pub fn shoot_indirect(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    progress: &dyn Progress,
+) -> Option<IndirectLight> {
+    scene.indirect_layout.as_ref()?;
+    let batches = light_pass::shard_batches(opts.photons, opts.shard);
+    progress.start(
+        "indirect light",
+        batches.end - batches.start,
+        "photon batches",
+    );
+    let start = Instant::now();
+    let (lighting, ledger) = light_pass::run_indirect(scene, opts, &|| progress.step())?;
+    progress.finish();
+    let seconds = start.elapsed().as_secs_f64();
+    Some(IndirectLight {
+        lighting,
+        report: LightPassReport { ledger, seconds },
     })
 }
 
@@ -146,10 +194,18 @@ pub fn shoot(
     Ok((lighting, LightPassReport { ledger, seconds }))
 }
 
-/// The eye pass with `lighting`'s irradiance, or forward-only.
-fn eye(scene: &Scene, lighting: Option<&Lighting>, progress: &dyn Progress) -> Image {
+/// The eye pass with `lighting`'s irradiance (and `indirect`'s added), or forward-only.
+fn eye(
+    scene: &Scene,
+    lighting: Option<&Lighting>,
+    indirect: Option<&IndirectLight>,
+    progress: &dyn Progress,
+) -> Image {
     let s = &scene.settings;
-    let irradiance = lighting.map(Lighting::irradiance);
+    let irradiance = lighting.map(|l| match indirect {
+        Some(i) => l.irradiance().with_indirect(i.lighting.irradiance()),
+        None => l.irradiance(),
+    });
     progress.start("rendering", tiles::tile_count(s.width, s.height), "tiles");
     let image = eye_pass::render(scene, irradiance.as_ref(), &|| progress.step());
     progress.finish();

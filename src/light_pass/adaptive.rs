@@ -31,11 +31,12 @@ pub(super) fn run_adaptive(
     adaptive: &Adaptive,
     batch_done: &(dyn Fn() + Sync),
 ) -> Result<(Lighting, Ledger), String> {
-    let emission = Emission::new(scene);
+    let emission = Emission::new(scene, true);
     let tracer = PhotonTracer {
         scene,
         emission: &emission,
         layout: &scene.layout,
+        indirect: false,
     };
     let pilot = LightPassOptions {
         photons: pilot_photons(opts.photons),

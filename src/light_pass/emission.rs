@@ -1,5 +1,6 @@
 //! How photons leave the lights: which light (by the flux it sends toward the specular
-//! objects), and the flux quantum. Each light aims its own photons (`Light::aimed_photon`).
+//! objects, or toward all the geometry), and the flux quantum. Each light aims its own
+//! photons (`Light::aimed_photon`).
 
 use super::QUANTA_PER_REFERENCE;
 use crate::geometry::Sphere;
@@ -11,7 +12,7 @@ use rand::{RngExt, rngs::SmallRng};
 /// How photons leave the lights: which light, and the flux quantum.
 pub(super) struct Emission<'a> {
     lights: &'a [Light],
-    targets: &'a [Sphere],
+    targets: Vec<Sphere>,
     /// Cumulative selection probabilities of the lights.
     cdf: Vec<f64>,
     /// Watts per quantum, per channel.
@@ -23,13 +24,20 @@ pub(super) struct Emission<'a> {
 }
 
 impl<'a> Emission<'a> {
-    /// The emission of `scene`'s lights toward its specular targets.
-    pub(super) fn new(scene: &'a Scene) -> Self {
-        let targets = &scene.targets[..];
+    /// The emission of `scene`'s lights toward its specular targets (`aimed`: caustic
+    /// photons), or toward all its geometry (indirect photons): a sphere around the bounded
+    /// shapes and the planes' lightmap regions.
+    pub(super) fn new(scene: &'a Scene, aimed: bool) -> Self {
+        let world = world_sphere(scene);
+        let targets = if aimed {
+            scene.targets.clone()
+        } else {
+            vec![geometry_sphere(scene)]
+        };
         let reference: Vec<[f64; 3]> = scene
             .lights
             .iter()
-            .map(|l| l.reference_flux(targets))
+            .map(|l| l.reference_flux(&targets))
             .collect();
         let total: [f64; 3] = std::array::from_fn(|c| reference.iter().map(|r| r[c]).sum());
         let weight: Vec<f64> = reference
@@ -48,16 +56,6 @@ impl<'a> Emission<'a> {
             acc += w / wsum.max(f64::MIN_POSITIVE);
             acc
         });
-        let world = match scene.accel.bounds() {
-            Some(b) => Sphere {
-                center: b.center(),
-                radius: 0.5 * b.diagonal().length() + 1.0,
-            },
-            None => Sphere {
-                center: Vec3A::ZERO,
-                radius: 1.0,
-            },
-        };
         Emission {
             lights: &scene.lights,
             targets,
@@ -90,7 +88,7 @@ impl<'a> Emission<'a> {
         if prob <= 0.0 {
             return None;
         }
-        let (ray, flux) = self.lights[l].aimed_photon(self.targets, &self.world, rng)?;
+        let (ray, flux) = self.lights[l].aimed_photon(&self.targets, &self.world, rng)?;
         let (lambda, w) = crate::spectrum::sample(self.spectral, rng.random());
         let quanta: [u64; 3] = std::array::from_fn(|c| {
             (flux[c] * w[c] as f64 / prob / self.quantum[c])
@@ -98,5 +96,51 @@ impl<'a> Emission<'a> {
                 .min(1e18) as u64
         });
         (quanta != [0; 3]).then_some((ray, quanta, lambda))
+    }
+}
+
+/// Bounding sphere of the scene's bounded geometry, 1 m larger: directional photons start
+/// outside it.
+fn world_sphere(scene: &Scene) -> Sphere {
+    match scene.accel.bounds() {
+        Some(b) => Sphere {
+            center: b.center(),
+            radius: 0.5 * b.diagonal().length() + 1.0,
+        },
+        None => Sphere {
+            center: Vec3A::ZERO,
+            radius: 1.0,
+        },
+    }
+}
+
+/// A sphere around everything photons can land on: the bounded shapes' box and the planes'
+/// lightmap regions.
+fn geometry_sphere(scene: &Scene) -> Sphere {
+    let mut points: Vec<Vec3A> = scene
+        .accel
+        .bounds()
+        .map(|b| vec![b.min, b.max])
+        .unwrap_or_default();
+    for region in scene.layout.patches.iter().filter_map(|p| p.region) {
+        for (a, b) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+            points.push(region.origin + a * region.edge_u + b * region.edge_v);
+        }
+    }
+    let lo = points
+        .iter()
+        .fold(Vec3A::splat(f32::INFINITY), |m, &p| m.min(p));
+    let hi = points
+        .iter()
+        .fold(Vec3A::splat(f32::NEG_INFINITY), |m, &p| m.max(p));
+    if points.is_empty() {
+        return Sphere {
+            center: Vec3A::ZERO,
+            radius: 1.0,
+        };
+    }
+    Sphere {
+        center: 0.5 * (lo + hi),
+        radius: 0.5 * (hi - lo).length() * 1.001 + 1e-4,
     }
 }

@@ -1,7 +1,9 @@
 //! Where a light pass's flux went, booked exactly in integer quanta.
 
 /// Where the emitted flux went, in quanta per channel: emitted + roulette_gained equals
-/// deposited + absorbed + escaped + dropped + capped + roulette_lost, exactly.
+/// deposited + absorbed + diffuse_absorbed + escaped + dropped + capped + roulette_lost,
+/// exactly. `stored` (indirect photons) is flux that passed a diffuse vertex where it was
+/// stored and went on: not a sink, so not in the balance.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Ledger {
     /// Flux leaving the lights toward specular objects.
@@ -10,6 +12,10 @@ pub struct Ledger {
     pub deposited: [u128; 3],
     /// Absorbed by mirrors, glass (Beer–Lambert) and emitter surfaces.
     pub absorbed: [u128; 3],
+    /// Absorbed by diffuse surfaces (1 - albedo of what reached them; indirect photons).
+    pub diffuse_absorbed: [u128; 3],
+    /// Stored at diffuse vertices after the first and carried on (indirect photons).
+    pub stored: [u128; 3],
     /// Left the scene, or landed on a plane outside its lightmap region.
     pub escaped: [u128; 3],
     /// Reached a diffuse surface without a specular bounce (the eye pass's light).
@@ -29,6 +35,8 @@ impl Ledger {
             self.emitted[c] += o.emitted[c];
             self.deposited[c] += o.deposited[c];
             self.absorbed[c] += o.absorbed[c];
+            self.diffuse_absorbed[c] += o.diffuse_absorbed[c];
+            self.stored[c] += o.stored[c];
             self.escaped[c] += o.escaped[c];
             self.dropped[c] += o.dropped[c];
             self.capped[c] += o.capped[c];
@@ -50,6 +58,7 @@ impl Ledger {
         let s = |a: &[u128; 3]| a.iter().sum::<u128>();
         let outflow = s(&self.deposited)
             + s(&self.absorbed)
+            + s(&self.diffuse_absorbed)
             + s(&self.escaped)
             + s(&self.dropped)
             + s(&self.capped)
@@ -69,6 +78,8 @@ impl Ledger {
             absorbed: w(&self.absorbed),
             escaped: w(&self.escaped),
             dropped: w(&self.dropped),
+            diffuse_absorbed: w(&self.diffuse_absorbed),
+            stored: w(&self.stored),
         }
     }
 }
@@ -76,7 +87,7 @@ impl Ledger {
 /// A ledger's main columns in watts, mean over RGB.
 #[derive(Clone, Copy, Debug)]
 pub struct Watts {
-    /// Left the lights toward specular objects.
+    /// Left the lights (toward specular objects, for caustic photons).
     pub emitted: f64,
     /// Stored in the lightmap.
     pub deposited: f64,
@@ -86,4 +97,8 @@ pub struct Watts {
     pub escaped: f64,
     /// Reached a diffuse surface directly (the eye pass's light).
     pub dropped: f64,
+    /// Absorbed by diffuse surfaces (indirect photons).
+    pub diffuse_absorbed: f64,
+    /// Stored on the way and carried on (indirect photons).
+    pub stored: f64,
 }

@@ -1,8 +1,10 @@
-//! The light pass: photons leave the lights aimed only at specular objects (cones around their
-//! bounding spheres for point, spot and area lights; discs across the beam for directional
-//! lights), follow mirror and dielectric chains, and deposit their flux into the lightmap when
-//! they first reach a diffuse surface after at least one specular bounce (paths L S+ D; see
-//! `docs/DESIGN.md` for what each pass owns).
+//! The light pass: caustic photons leave the lights aimed only at specular objects (cones
+//! around their bounding spheres for point, spot and area lights; discs across the beam for
+//! directional lights), follow mirror and dielectric chains, and deposit their flux into the
+//! lightmap when they first reach a diffuse surface after at least one specular bounce (paths
+//! L S+ D). Where the scene asks for indirect light (`run_indirect`), a second population
+//! leaves the lights wherever they emit, bounces off diffuse surfaces too and is stored at
+//! every diffuse vertex after its first (see `docs/DESIGN.md` for what each pass owns).
 //!
 //! Each photon's flux is exact for the directions or area it was drawn from, and is carried as
 //! integer quanta per channel, so every loss is booked exactly in the `Ledger` and sums do not
@@ -63,11 +65,12 @@ pub fn run(
     if let Some(a) = &scene.light.adaptive {
         return adaptive::run_adaptive(scene, opts, a, batch_done);
     }
-    let emission = Emission::new(scene);
+    let emission = Emission::new(scene, true);
     let tracer = PhotonTracer {
         scene,
         emission: &emission,
         layout: &scene.layout,
+        indirect: false,
     };
     let texels = Texels::new(scene.layout.texels());
     let batches = shard_batches(opts.photons, opts.shard);
@@ -75,6 +78,39 @@ pub fn run(
     let lightmap = texels.into_lightmap(scene.hash, emission.quantum, opts, batches);
     let layout = Arc::clone(&scene.layout);
     Ok((Lighting { layout, lightmap }, ledger))
+}
+
+/// Mixed into the seed for the indirect photons' streams, apart from the caustic ones'.
+const INDIRECT_SALT: u64 = 0x696e_6469_7265_6374;
+
+/// The indirect light of `scene` (`scene.light.indirect`), or None where it asks for none:
+/// `opts.photons` photons from every light wherever it emits, through specular and diffuse
+/// bounces, stored at every diffuse vertex after their first into the scene's indirect
+/// layout (coarser fixed texels: indirect light is smooth). With the caustic photons (L S+ D)
+/// and the eye pass's direct light (L D) every path to a diffuse vertex is counted once.
+pub fn run_indirect(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    batch_done: &(dyn Fn() + Sync),
+) -> Option<(Lighting, Ledger)> {
+    let layout = scene.indirect_layout.as_ref()?;
+    let emission = Emission::new(scene, false);
+    let tracer = PhotonTracer {
+        scene,
+        emission: &emission,
+        layout,
+        indirect: true,
+    };
+    let opts = LightPassOptions {
+        seed: opts.seed ^ INDIRECT_SALT,
+        ..*opts
+    };
+    let texels = Texels::new(layout.texels());
+    let batches = shard_batches(opts.photons, opts.shard);
+    let ledger = tracer.shoot_into(&texels, &opts, batches.clone(), batch_done);
+    let lightmap = texels.into_lightmap(scene.hash, emission.quantum, &opts, batches);
+    let layout = Arc::clone(layout);
+    Some((Lighting { layout, lightmap }, ledger))
 }
 
 /// Batches the light pass of `scene` traces for shard `shard` (the pilot's included).

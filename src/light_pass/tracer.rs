@@ -1,13 +1,15 @@
-//! Photon tracing: each photon follows its mirror and dielectric chain to the first diffuse
-//! surface (paths L S+ D), with Russian roulette once it keeps little of its flux, and every
-//! quantum of flux is booked in the ledger.
+//! Photon tracing: a caustic photon follows its mirror and dielectric chain to the first
+//! diffuse surface (paths L S+ D); an indirect photon goes on from diffuse surfaces too
+//! (cosine-distributed, albedo-weighted) and is stored at every diffuse vertex after its first
+//! (paths with two or more diffuse vertices). Russian roulette starts once a photon keeps
+//! little of its flux, and every quantum of flux is booked in the ledger.
 
 use super::emission::Emission;
 use super::{BATCH, LIGHT_SALT, Ledger, LightPassOptions, ROULETTE_BELOW};
 use crate::accel::SurfaceHit;
 use crate::geometry::offset_origin;
 use crate::lightmap::{Layout, Lightmap};
-use crate::sampling::stream;
+use crate::sampling::{cosine_hemisphere, stream};
 use crate::scatter::{Transport, specular};
 use crate::scene::{Material, Scene};
 use glam::Vec3A;
@@ -75,6 +77,8 @@ pub(super) struct PhotonTracer<'a> {
     pub(super) emission: &'a Emission<'a>,
     /// The texels photons land in.
     pub(super) layout: &'a Layout,
+    /// Indirect photons (diffuse bounces, stored after the first) rather than caustic ones.
+    pub(super) indirect: bool,
 }
 
 /// Where a photon landed: patch, triangle within a mesh patch, (u, v) and flux in quanta.
@@ -145,6 +149,7 @@ impl PhotonTracer<'_> {
         Ledger::book(&mut ledger.emitted, n);
         let emitted_max = *n.iter().max().unwrap_or(&0) as f64;
         let scene = self.scene;
+        let mut diffuse_vertices = 0;
         for bounce in 0..scene.light.max_depth {
             let Some(arrival) = scene.accel.arrive(&ray, time) else {
                 return Ledger::book(&mut ledger.escaped, n);
@@ -154,10 +159,30 @@ impl PhotonTracer<'_> {
             let material = &scene.materials[sh.info.material as usize];
             let dir = match material {
                 Material::Emitter { .. } => return Ledger::book(&mut ledger.absorbed, n),
+                Material::Diffuse { albedo } if self.indirect => {
+                    diffuse_vertices += 1;
+                    if diffuse_vertices > 1 && !self.store(&sh, front, n, ledger, land) {
+                        return Ledger::book(&mut ledger.escaped, n);
+                    }
+                    let kept = scaled(n, *albedo);
+                    Ledger::book(
+                        &mut ledger.diffuse_absorbed,
+                        std::array::from_fn(|c| n[c] - kept[c]),
+                    );
+                    n = kept;
+                    cosine_hemisphere(ng, (rng.random(), rng.random()))
+                }
                 Material::Diffuse { .. } if bounce == 0 => {
                     return Ledger::book(&mut ledger.dropped, n);
                 }
-                Material::Diffuse { .. } => return self.deposit(&sh, front, n, ledger, land),
+                Material::Diffuse { .. } => {
+                    if self.store(&sh, front, n, ledger, land) {
+                        Ledger::book(&mut ledger.deposited, n);
+                    } else {
+                        Ledger::book(&mut ledger.escaped, n);
+                    }
+                    return;
+                }
                 _ => {
                     let u = rng.random::<f32>();
                     let Some(b) = specular(material, &arrival, d, u, lambda, Transport::Flux)
@@ -195,18 +220,20 @@ impl PhotonTracer<'_> {
         Ledger::book(&mut ledger.capped, n);
     }
 
-    /// Stores a photon's flux where it landed on a diffuse surface.
-    fn deposit(
+    /// Stores a photon's flux where it landed on a diffuse surface (indirect photons book it
+    /// as stored, passing through; caustic ones leave the booking to the caller); false where
+    /// the surface has no texel there (a plane outside its region).
+    fn store(
         &self,
         sh: &SurfaceHit,
         front: bool,
         n: [u64; 3],
         ledger: &mut Ledger,
         land: &mut dyn FnMut(Landing),
-    ) {
+    ) -> bool {
         let shape = self.scene.accel.shape(sh);
         let Some((patch, u, v)) = self.layout.coords(shape, &sh.info, sh.local_p, front) else {
-            return Ledger::book(&mut ledger.escaped, n);
+            return false;
         };
         land(Landing {
             patch,
@@ -215,6 +242,9 @@ impl PhotonTracer<'_> {
             v,
             quanta: n,
         });
-        Ledger::book(&mut ledger.deposited, n);
+        if self.indirect {
+            Ledger::book(&mut ledger.stored, n);
+        }
+        true
     }
 }

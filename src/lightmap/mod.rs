@@ -55,13 +55,31 @@ impl Lighting {
 pub struct Irradiance {
     layout: Arc<Layout>,
     texels: Vec<Vec3A>,
+    indirect: Option<Box<Irradiance>>,
 }
 
 impl Irradiance {
     /// `texels[i]` is the irradiance of `layout`'s texel `i`; panics if the counts differ.
     pub fn new(layout: Arc<Layout>, texels: Vec<Vec3A>) -> Self {
         assert_eq!(layout.texels(), texels.len(), "one value per texel");
-        Irradiance { layout, texels }
+        Irradiance {
+            layout,
+            texels,
+            indirect: None,
+        }
+    }
+
+    /// This irradiance with `indirect` (on a layout of the same patches) added at every point.
+    pub fn with_indirect(self, indirect: Irradiance) -> Self {
+        Irradiance {
+            indirect: Some(Box::new(indirect)),
+            ..self
+        }
+    }
+
+    /// The indirect part, if any.
+    pub fn indirect(&self) -> Option<&Irradiance> {
+        self.indirect.as_deref()
     }
 
     /// The texels' layout.

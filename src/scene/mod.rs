@@ -44,6 +44,8 @@ pub struct Scene {
     pub targets: Vec<Sphere>,
     /// The patches of every diffuse surface.
     pub layout: Arc<Layout>,
+    /// The indirect light's texels (coarser, fixed), where the scene asks for indirect light.
+    pub indirect_layout: Option<Arc<Layout>>,
     /// Hash of geometry, materials, lights and lightmap layout: what a lightmap depends on.
     pub hash: u64,
     /// True when some shape's material disperses: then every path carries a sampled

@@ -94,6 +94,8 @@ pub struct LightSettings {
     pub max_depth: u32,
     /// Adaptive texels and how far they refine (None: the fixed texels).
     pub adaptive: Option<Adaptive>,
+    /// Light that bounced off diffuse surfaces too (`[lightmap] indirect`).
+    pub indirect: bool,
 }
 
 /// Largest accepted adaptive lightmap budget (MB).

@@ -44,6 +44,11 @@ pub fn run(args: &LightArgs) -> Result<()> {
         pool.install(|| arvo::render::shoot(&scene, &opts, &Bars::new(quiet)))?;
     if !quiet {
         print_light_pass(&scene, &lighting, &report);
+        if scene.light.indirect {
+            eprintln!(
+                "note: the file holds the caustic lightmap; `render --lightmaps` makes the scene's indirect light when it renders"
+            );
+        }
     }
     lightmap::write(&args.output, &lighting.lightmap, &lighting.layout)?;
     if !quiet {

@@ -58,6 +58,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     {
         print_light_pass(&scene, lighting, report);
     }
+    if let (Some(indirect), false) = (&rendered.indirect, quiet) {
+        print_indirect(indirect);
+    }
     let s = scene.settings;
     image_io::write(&rendered.image, &args.output, s.exposure)?;
     if let Some(dir) = &args.aov {
@@ -93,6 +96,23 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Prints where the indirect light's flux went.
+fn print_indirect(indirect: &arvo::render::IndirectLight) {
+    let lm = &indirect.lighting.lightmap;
+    let w = indirect.report.ledger.watts(lm.quantum, lm.photons);
+    eprintln!(
+        "indirect light: {} photons in {:.2} s into {} texels; flux (W, mean of RGB): emitted {:.4}, stored after diffuse bounces {:.4}, absorbed by diffuse surfaces {:.4}, by the rest {:.4}, escaped {:.4}",
+        lm.photons,
+        indirect.report.seconds,
+        indirect.lighting.layout.texels(),
+        w.emitted,
+        w.stored,
+        w.diffuse_absorbed,
+        w.absorbed,
+        w.escaped
+    );
 }
 
 /// Prints where a light pass's flux went (and, adaptive, the texels it made).

@@ -20,6 +20,8 @@ use std::path::Path;
 
 /// Default lightmap texel size: the bounded geometry's diagonal over this.
 const DEFAULT_TEXELS_PER_DIAGONAL: f32 = 1500.0;
+/// How much larger the indirect light's texels are than the lightmap's (it is smooth).
+const INDIRECT_COARSER: f32 = 8.0;
 
 /// Most texels a scene's lightmaps may have (about 40 bytes each while rendering).
 const MAX_TEXELS: usize = 6 << 20;
@@ -203,9 +205,26 @@ impl<'a> Builder<'a> {
         let region = |plane: &Plane| plane_region(plane, centre, 4.0 * diagonal);
         let materials = &self.materials;
         let is_diffuse = |m: u32| matches!(materials[m as usize], Material::Diffuse { .. });
+        // the indirect light's coarser texels first: the layout built last numbers the patches
+        // the primitives keep, and both number them alike
+        let indirect_layout = match light.indirect {
+            true => {
+                let coarse = texel_size * INDIRECT_COARSER;
+                let (l, warning) =
+                    Layout::build_within(&mut self.prims, is_diffuse, coarse, region, MAX_TEXELS)?;
+                self.warnings.extend(warning);
+                Some(std::sync::Arc::new(l))
+            }
+            false => None,
+        };
         let (layout, warning) =
             Layout::build_within(&mut self.prims, is_diffuse, texel_size, region, MAX_TEXELS)?;
         self.warnings.extend(warning);
+        debug_assert!(
+            indirect_layout
+                .as_ref()
+                .is_none_or(|l| l.patches.len() == layout.patches.len())
+        );
         let is_specular = |m: u32| self.materials[m as usize].is_specular();
         let targets = light::specular_targets(&self.prims, is_specular, &self.motions, region);
         // a shutter of zero length shows every object at its shutter-open pose
@@ -237,6 +256,7 @@ impl<'a> Builder<'a> {
             light,
             targets,
             layout: std::sync::Arc::new(layout),
+            indirect_layout,
             hash,
             spectral,
             motion_blur,
@@ -288,6 +308,7 @@ fn light_settings(l: &LightmapFile) -> Checked<LightSettings> {
         photons: l.photons,
         max_depth: l.max_depth,
         adaptive: l.adaptive.then_some(adaptive),
+        indirect: l.indirect,
     };
     light.validate()?;
     Ok(light)

@@ -115,6 +115,8 @@ pub struct LightmapFile {
     pub budget_mb: f64,
     /// Relative noise an adaptive texel may keep.
     pub noise_target: f64,
+    /// Also light that bounced between diffuse surfaces (a second photon population).
+    pub indirect: bool,
 }
 
 impl Default for LightmapFile {
@@ -126,6 +128,7 @@ impl Default for LightmapFile {
             adaptive: false,
             budget_mb: DEFAULT_BUDGET_MB,
             noise_target: DEFAULT_NOISE_TARGET,
+            indirect: false,
         }
     }
 }
