@@ -21,7 +21,7 @@ use std::path::Path;
 /// Default lightmap texel size: the bounded geometry's diagonal over this.
 const DEFAULT_TEXELS_PER_DIAGONAL: f32 = 1500.0;
 /// How much larger the indirect light's texels are than the lightmap's (it is smooth).
-const INDIRECT_COARSER: f32 = 8.0;
+const INDIRECT_COARSER: f32 = 16.0;
 
 /// Most texels a scene's lightmaps may have (about 40 bytes each while rendering).
 const MAX_TEXELS: usize = 6 << 20;
