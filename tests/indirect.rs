@@ -115,3 +115,83 @@ fn the_eye_pass_adds_the_indirect_light_at_every_diffuse_hit() {
         }
     }
 }
+
+#[test]
+fn a_white_floor_lights_a_black_wall_as_the_form_factor_integral_says() {
+    // A 2 x 2 m floor (albedo 0.8) under a point light 1 m up, and a black wall along its back
+    // edge. The wall's indirect irradiance is the floor's radiosity 0.8 E_d(y) / pi carried by
+    // the point-to-point form factor: E(x) = integral over the floor of 0.8 E_d(y) / pi
+    // cos_y cos_x / |x - y|^2 dA_y (a black wall sends nothing back, so no higher orders).
+    // Each wall texel (0.2 m) is checked against that integral averaged over the texel
+    // (midpoint rules: 2 cm on the floor, 4 x 4 points per texel; their error is far below the
+    // 1 to 3 % photon noise), as a z-score with sigma = E / sqrt(photons in the texel); the
+    // bottom row, where the kernel is singular at the corner, is left out.
+    let text = "[render]\nwidth = 8\nheight = 8\n[lightmap]\ntexel_size = 0.0125\nindirect = true\n[camera]\nposition = [0.0, 1.0, 3.0]\nlook_at = [0.0, 0.5, 0.0]\nfov = 40.0\n[materials.white]\ntype = \"diffuse\"\nalbedo = [0.8, 0.8, 0.8]\n[materials.black]\ntype = \"diffuse\"\nalbedo = [0.0, 0.0, 0.0]\n[[shapes]]\ntype = \"quad\"\nmaterial = \"white\"\norigin = [-1.0, 0.0, -1.0]\nedge_u = [0.0, 0.0, 2.0]\nedge_v = [2.0, 0.0, 0.0]\n[[shapes]]\ntype = \"quad\"\nmaterial = \"black\"\norigin = [-1.0, 0.0, -1.0]\nedge_u = [2.0, 0.0, 0.0]\nedge_v = [0.0, 2.0, 0.0]\n[[lights]]\ntype = \"point\"\nposition = [0.0, 1.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n";
+    let s = scene(text);
+    let opts = LightPassOptions {
+        photons: 4_000_000,
+        seed: 2,
+        shard: (0, 1),
+    };
+    let (lighting, _) = run_indirect(&s, &opts, &|| {}).unwrap();
+    let layout = &lighting.layout;
+    let e = lighting.lightmap.irradiance(&layout.areas);
+    // the wall's front patch: the second shape's first patch (each quad has a front and a back)
+    let wall = layout
+        .patches
+        .iter()
+        .find(|p| p.surface.contains("shapes[1]") && !p.surface.contains("back"))
+        .expect("the wall's front patch");
+    let arvo::lightmap::Mapping::Grid { w, h } = wall.mapping else {
+        panic!("a grid");
+    };
+    assert_eq!((w, h), (10, 10), "0.2 m indirect texels on the 2 m wall");
+    let floor_e = |x: f64, z: f64| {
+        let r2 = x * x + 1.0 + z * z;
+        1.0 / r2 * (1.0 / r2.sqrt()) // I cos / r^2, cos = 1 / r
+    };
+    let n = 100; // 2 cm floor cells
+    let wall_e = |x: f64, y: f64| {
+        let mut sum = 0.0;
+        for i in 0..n {
+            for k in 0..n {
+                let (fx, fz) = (
+                    -1.0 + 2.0 * (i as f64 + 0.5) / n as f64,
+                    -1.0 + 2.0 * (k as f64 + 0.5) / n as f64,
+                );
+                let d = [x - fx, y, -1.0 - fz]; // floor point to wall point
+                let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                let (cos_floor, cos_wall) = (d[1] / r2.sqrt(), -d[2] / r2.sqrt());
+                sum += 0.8 * floor_e(fx, fz) / PI * cos_floor * cos_wall / r2;
+            }
+        }
+        sum * (2.0 / n as f64).powi(2)
+    };
+    let (mut z2, mut count) = (0.0, 0);
+    for b in 1..h {
+        for a in 0..w {
+            let t = wall.first + (b * w + a) as usize;
+            let mut want = 0.0;
+            for sub in 0..16 {
+                let x = -1.0 + 0.2 * (a as f64 + ((sub % 4) as f64 + 0.5) / 4.0);
+                let y = 0.2 * (b as f64 + ((sub / 4) as f64 + 0.5) / 4.0);
+                want += wall_e(x, y) / 16.0;
+            }
+            let photons = lighting.lightmap.counts[t] as f64;
+            let z = (e[t].x as f64 - want) / (want / photons.sqrt());
+            assert!(
+                z.abs() < 5.0,
+                "wall texel ({a}, {b}): {} vs {want} ({z:.1} sigma, {photons} photons)",
+                e[t].x
+            );
+            z2 += z * z;
+            count += 1;
+        }
+    }
+    // the mean of n squared z-scores: 1 within 3.5 sqrt(2 / n) unless something is biased
+    let chi = z2 / count as f64;
+    assert!(
+        (chi - 1.0).abs() < 3.5 * (2.0 / count as f64).sqrt(),
+        "mean z^2 {chi} over {count} texels"
+    );
+}
