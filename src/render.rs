@@ -35,8 +35,14 @@ impl Progress for Silent {
 pub enum Lightmaps {
     /// A light pass of the scene's photons and seed, run now.
     Shoot,
-    /// Lighting made before (e.g. read with `lightmap::read_for`).
-    Given(Lighting),
+    /// Lighting made before (e.g. read with `lightmap::read_for`), and its indirect part
+    /// if one was stored (made now where the scene asks for it and none was).
+    Given {
+        /// The caustic lightmap.
+        caustic: Lighting,
+        /// The indirect light, on the scene's indirect texels.
+        indirect: Option<Lighting>,
+    },
     /// None: forward-only, plain raytracing without caustics.
     Off,
 }
@@ -104,19 +110,24 @@ pub fn render(scene: &Scene, integrator: &Integrator, progress: &dyn Progress) -
             };
             two_pass(scene, &opts, progress)?
         }
-        Integrator::TwoPass(Lightmaps::Given(lighting)) => {
-            // stored lightmaps hold the caustic part; the indirect part is made now
-            let opts = LightPassOptions {
-                photons: scene.light.photons,
-                seed: s.seed,
-                shard: (0, 1),
+        Integrator::TwoPass(Lightmaps::Given { caustic, indirect }) => {
+            let made = match (indirect, scene.indirect_layout.is_some()) {
+                (None, true) => {
+                    let opts = LightPassOptions {
+                        photons: scene.light.photons,
+                        seed: s.seed,
+                        shard: (0, 1),
+                    };
+                    shoot_indirect(scene, &opts, progress)
+                }
+                _ => None,
             };
-            let indirect = shoot_indirect(scene, &opts, progress);
+            let indirect = indirect.as_ref().or(made.as_ref().map(|m| &m.lighting));
             Rendered {
-                image: eye(scene, Some(lighting), indirect.as_ref(), progress),
+                image: eye(scene, Some(caustic), indirect, progress),
                 lighting: None,
                 light_pass: None,
-                indirect,
+                indirect: made,
             }
         }
         Integrator::TwoPass(Lightmaps::Off) => image_only(eye(scene, None, None, progress)),
@@ -148,7 +159,12 @@ pub fn two_pass(
     let (lighting, light_pass) = shoot(scene, opts, progress)?;
     let indirect = shoot_indirect(scene, opts, progress);
     Ok(Rendered {
-        image: eye(scene, Some(&lighting), indirect.as_ref(), progress),
+        image: eye(
+            scene,
+            Some(&lighting),
+            indirect.as_ref().map(|i| &i.lighting),
+            progress,
+        ),
         lighting: Some(lighting),
         light_pass: Some(light_pass),
         indirect,
@@ -198,12 +214,12 @@ pub fn shoot(
 fn eye(
     scene: &Scene,
     lighting: Option<&Lighting>,
-    indirect: Option<&IndirectLight>,
+    indirect: Option<&Lighting>,
     progress: &dyn Progress,
 ) -> Image {
     let s = &scene.settings;
     let irradiance = lighting.map(|l| match indirect {
-        Some(i) => l.irradiance().with_indirect(i.lighting.irradiance()),
+        Some(i) => l.irradiance().with_indirect(i.irradiance()),
         None => l.irradiance(),
     });
     progress.start("rendering", tiles::tile_count(s.width, s.height), "tiles");

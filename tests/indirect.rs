@@ -195,3 +195,83 @@ fn a_white_floor_lights_a_black_wall_as_the_form_factor_integral_says() {
         "mean z^2 {chi} over {count} texels"
     );
 }
+
+#[test]
+fn the_indirect_part_is_stored_beside_the_lightmap_and_merges_exactly() {
+    // `light` writes NAME.indirect.exr beside NAME.exr; shards merge into the same bytes as one
+    // run (both files); `render --lightmaps` then reads both and draws the image a render with
+    // its own light pass draws; a merge of inputs with and without an indirect part is refused.
+    let dir = common::temp_dir("indirect-files");
+    let scene_path = dir.join("box.toml");
+    std::fs::write(&scene_path, enclosure(0.5, true)).unwrap();
+    let sc = scene_path.to_str().unwrap();
+    let at = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let run = |args: &[&str]| {
+        let o = common::arvo(args);
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    let n = "200000";
+    run(&["light", sc, "--photons", n, "-o", &at("whole.exr"), "-q"]);
+    run(&[
+        "light",
+        sc,
+        "--photons",
+        n,
+        "--shard",
+        "1/2",
+        "-o",
+        &at("s1.exr"),
+        "-q",
+    ]);
+    run(&[
+        "light",
+        sc,
+        "--photons",
+        n,
+        "--shard",
+        "0/2",
+        "-o",
+        &at("s0.exr"),
+        "-q",
+    ]);
+    run(&[
+        "merge",
+        &at("s1.exr"),
+        &at("s0.exr"),
+        "-o",
+        &at("m.exr"),
+        "-q",
+    ]);
+    for (a, b) in [
+        ("whole.exr", "m.exr"),
+        ("whole.indirect.exr", "m.indirect.exr"),
+    ] {
+        let (a, b) = (std::fs::read(at(a)).unwrap(), std::fs::read(at(b)).unwrap());
+        assert!(a == b, "merged shards differ from one run");
+    }
+    run(&["render", sc, "--photons", n, "-o", &at("shot.exr"), "-q"]);
+    run(&[
+        "render",
+        sc,
+        "--lightmaps",
+        &at("m.exr"),
+        "-o",
+        &at("read.exr"),
+        "-q",
+    ]);
+    let (a, b) = (
+        std::fs::read(at("shot.exr")).unwrap(),
+        std::fs::read(at("read.exr")).unwrap(),
+    );
+    assert!(a == b, "the stored lightmaps draw another image");
+    std::fs::remove_file(at("s0.indirect.exr")).unwrap();
+    let o = common::arvo(&["merge", &at("s1.exr"), &at("s0.exr"), "-o", &at("x.exr")]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("has no indirect part"));
+    assert!(!dir.join("x.exr").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -108,7 +108,8 @@ pub fn run_indirect(
     let texels = Texels::new(layout.texels());
     let batches = shard_batches(opts.photons, opts.shard);
     let ledger = tracer.shoot_into(&texels, &opts, batches.clone(), batch_done);
-    let lightmap = texels.into_lightmap(scene.hash, emission.quantum, &opts, batches);
+    let mut lightmap = texels.into_lightmap(scene.hash, emission.quantum, &opts, batches);
+    lightmap.indirect = true;
     let layout = Arc::clone(layout);
     Some((Lighting { layout, lightmap }, ledger))
 }

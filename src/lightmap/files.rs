@@ -6,16 +6,35 @@ use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+/// Where the indirect part of the lightmap file `path` is kept: beside it, as
+/// `NAME.indirect.exr` (a lightmap file of its own, on the scene's indirect texels).
+pub fn indirect_path(path: &Path) -> PathBuf {
+    let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+    path.with_file_name(format!("{stem}.indirect.exr"))
+}
+
 /// Reads the lightmap at `path` for a scene whose texels are `layout` and whose hash is
-/// `scene_hash`: refused if it belongs to another scene (unless `force`) or if its patches and
-/// texels do not fit the layout; an adaptive one's trees refine the layout.
+/// `scene_hash`, caustic or (`indirect`) indirect: refused if it is of the other kind, belongs
+/// to another scene (unless `force`) or if its patches and texels do not fit the layout; an
+/// adaptive one's trees refine the layout.
 pub fn read_for(
     path: &Path,
     layout: &Arc<Layout>,
     scene_hash: u64,
     force: bool,
+    indirect: bool,
 ) -> Result<Lighting> {
     let (lightmap, patches, _) = read(path)?;
+    if lightmap.indirect != indirect {
+        let (is, expected) = match lightmap.indirect {
+            true => (
+                "an indirect lightmap",
+                "a caustic one (its indirect part goes beside it, as NAME.indirect.exr)",
+            ),
+            false => ("a caustic lightmap", "the indirect part beside a lightmap"),
+        };
+        return Err(Error::input(path, format!("is {is}; expected {expected}")));
+    }
     if lightmap.scene_hash != scene_hash && !force {
         return Err(Error::input(
             path,

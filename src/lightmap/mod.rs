@@ -10,7 +10,7 @@ mod layout;
 pub mod quadtree;
 mod store;
 
-pub use files::{merge_files, read_for};
+pub use files::{indirect_path, merge_files, read_for};
 pub use hash::SceneHash;
 pub use layout::{Chart, Domain, Layout, Mapping, Patch, padded_size};
 pub use store::{Header, PatchMeta, StoredPatch, read, write, write_patches};
@@ -108,6 +108,9 @@ pub struct Lightmap {
     pub quanta: Vec<[u64; 3]>,
     /// Photons deposited per texel.
     pub counts: Vec<u32>,
+    /// Indirect light (a photon is stored at every diffuse vertex after its first), not
+    /// caustic light (stored once, at its first diffuse vertex).
+    pub indirect: bool,
 }
 
 impl Lightmap {
@@ -120,6 +123,7 @@ impl Lightmap {
             batches: Vec::new(),
             quanta: vec![[0; 3]; texels],
             counts: vec![0; texels],
+            indirect: false,
         }
     }
 
@@ -143,6 +147,9 @@ impl Lightmap {
                 "lightmaps of different scenes (scene hash {:016x} vs {:016x})",
                 self.scene_hash, other.scene_hash
             ));
+        }
+        if other.indirect != self.indirect {
+            return Err("a caustic and an indirect lightmap".into());
         }
         if other.quantum != self.quantum || other.quanta.len() != self.quanta.len() {
             return Err("lightmaps with different layouts or flux quanta".into());

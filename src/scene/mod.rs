@@ -17,7 +17,7 @@ pub use file::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET};
 pub use material::Material;
 pub use mesh::{Mesh, load_obj, placement};
 pub use overrides::{Overrides, load_with};
-pub use settings::{LightSettings, RenderSettings};
+pub use settings::{LightSettings, MAX_DEPTH, RenderSettings};
 
 use crate::accel::Accel;
 use crate::geometry::Sphere;

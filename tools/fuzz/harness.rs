@@ -411,10 +411,13 @@ fn render_with_lightmap(scene: &Path, lm: &Path) -> Result<bool, String> {
     let mut s = arvo::scene::load(scene).map_err(|e| e.to_string())?;
     (s.settings.width, s.settings.height, s.settings.spp) = (8, 6, 1);
     let lighting =
-        arvo::lightmap::read_for(lm, &s.layout, s.hash, false).map_err(|e| e.to_string())?;
+        arvo::lightmap::read_for(lm, &s.layout, s.hash, false, false).map_err(|e| e.to_string())?;
     let r = arvo::render::render(
         &s,
-        &Integrator::TwoPass(Lightmaps::Given(lighting)),
+        &Integrator::TwoPass(Lightmaps::Given {
+            caustic: lighting,
+            indirect: None,
+        }),
         &Silent,
     )
     .map_err(|e| e.to_string())?;

@@ -15,6 +15,15 @@ pub fn run(args: &InspectArgs) -> Result<()> {
         say!("{text}");
     } else {
         say!("{}", inspect::table(&args.lightmap, &lm, &header, &rows));
+        let beside = lightmap::indirect_path(&args.lightmap);
+        if beside.exists() {
+            let (lm, patches, header) = lightmap::read(&beside)?;
+            let rows = inspect::summarize(&lm, &patches);
+            say!(
+                "indirect part:\n{}",
+                inspect::table(&beside, &lm, &header, &rows)
+            );
+        }
     }
     if let Some(dir) = &args.out {
         inspect::write_pngs(dir, &patches)?;

@@ -2,7 +2,7 @@
 
 use crate::args::LightArgs;
 use crate::progress::Bars;
-use crate::render::print_light_pass;
+use crate::render::{print_indirect, print_light_pass};
 use crate::{check_output_dir, load_scene, thread_pool};
 use arvo::light_pass::LightPassOptions;
 use arvo::scene::Overrides;
@@ -44,13 +44,24 @@ pub fn run(args: &LightArgs) -> Result<()> {
         pool.install(|| arvo::render::shoot(&scene, &opts, &Bars::new(quiet)))?;
     if !quiet {
         print_light_pass(&scene, &lighting, &report);
-        if scene.light.indirect {
-            eprintln!(
-                "note: the file holds the caustic lightmap; `render --lightmaps` makes the scene's indirect light when it renders"
-            );
-        }
+    }
+    let indirect = pool.install(|| arvo::render::shoot_indirect(&scene, &opts, &Bars::new(quiet)));
+    if let (Some(i), false) = (&indirect, quiet) {
+        print_indirect(i);
     }
     lightmap::write(&args.output, &lighting.lightmap, &lighting.layout)?;
+    let beside = lightmap::indirect_path(&args.output);
+    match &indirect {
+        Some(i) => lightmap::write(&beside, &i.lighting.lightmap, &i.lighting.layout)?,
+        // a stale indirect part of an earlier run must not pair with this lightmap
+        None if beside.exists() => std::fs::remove_file(&beside).map_err(|e| {
+            Error::input(
+                &beside,
+                format!("cannot remove the stale indirect part: {e}"),
+            )
+        })?,
+        None => {}
+    }
     if !quiet {
         eprintln!(
             "wrote {} ({} patches, {} texels)",
@@ -58,6 +69,13 @@ pub fn run(args: &LightArgs) -> Result<()> {
             lighting.layout.patches.len(),
             lighting.layout.texels()
         );
+        if let Some(i) = &indirect {
+            eprintln!(
+                "wrote {} (the indirect part, {} texels)",
+                beside.display(),
+                i.lighting.layout.texels()
+            );
+        }
     }
     Ok(())
 }

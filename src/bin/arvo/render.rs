@@ -39,12 +39,18 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let integrator = match args.integrator {
         IntegratorArg::Twopass if args.forward_only => Integrator::TwoPass(Lightmaps::Off),
         IntegratorArg::Twopass => match &args.lightmaps {
-            Some(path) => Integrator::TwoPass(Lightmaps::Given(lightmap::read_for(
-                path,
-                &scene.layout,
-                scene.hash,
-                args.force,
-            )?)),
+            Some(path) => {
+                let caustic =
+                    lightmap::read_for(path, &scene.layout, scene.hash, args.force, false)?;
+                let beside = lightmap::indirect_path(path);
+                let indirect = match &scene.indirect_layout {
+                    Some(layout) if beside.exists() => Some(lightmap::read_for(
+                        &beside, layout, scene.hash, args.force, true,
+                    )?),
+                    _ => None,
+                };
+                Integrator::TwoPass(Lightmaps::Given { caustic, indirect })
+            }
             None => Integrator::TwoPass(Lightmaps::Shoot),
         },
         IntegratorArg::Lighttrace => Integrator::LightTrace {
@@ -69,7 +75,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if !quiet {
         let mode = match (&integrator, &rendered.lighting) {
             (Integrator::TwoPass(Lightmaps::Off), _) => "forward-only".to_string(),
-            (Integrator::TwoPass(Lightmaps::Given(_)), _) => {
+            (Integrator::TwoPass(Lightmaps::Given { .. }), _) => {
                 let path = args
                     .lightmaps
                     .as_deref()
@@ -99,7 +105,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
 }
 
 /// Prints where the indirect light's flux went.
-fn print_indirect(indirect: &arvo::render::IndirectLight) {
+pub fn print_indirect(indirect: &arvo::render::IndirectLight) {
     let lm = &indirect.lighting.lightmap;
     let w = indirect.report.ledger.watts(lm.quantum, lm.photons);
     eprintln!(

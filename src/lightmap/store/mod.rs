@@ -288,6 +288,11 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
             "texel_size {texel_size}: expected a positive length"
         )));
     }
+    let indirect = match records::field(&body, "kind") {
+        None => false,
+        Some("indirect") => true,
+        Some(k) => return Err(bad(format!("kind {k:?}: expected indirect or none"))),
+    };
     let header = Header {
         version: get("version")?.to_string(),
         texel_size,
@@ -295,6 +300,7 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
     let mut checksum = records::Checksum::new();
     checksum.add(body.as_bytes());
     let mut lightmap = Lightmap {
+        indirect,
         scene_hash,
         quantum,
         photons,
@@ -394,7 +400,7 @@ pub fn read(path: &Path) -> Result<(Lightmap, Vec<StoredPatch>, Header)> {
 }
 
 /// What a consistent lightmap must satisfy beyond its checksum: no more deposits than
-/// photons (each photon deposits once), no more photons than its streams hold, texel areas positive, and every irradiance
+/// photons (each caustic photon deposits once, an indirect one once per segment at most), no more photons than its streams hold, texel areas positive, and every irradiance
 /// finite in f32.
 fn check_sums(lightmap: &Lightmap, patches: &[StoredPatch]) -> std::result::Result<(), String> {
     let streams: u64 = lightmap.batches.iter().map(|(_, a, b)| b - a).sum();
@@ -406,7 +412,13 @@ fn check_sums(lightmap: &Lightmap, patches: &[StoredPatch]) -> std::result::Resu
         ));
     }
     let deposits: u64 = lightmap.counts.iter().map(|&c| c as u64).sum();
-    if deposits > lightmap.photons {
+    // an indirect photon is stored at most once per segment of its path
+    let per_photon = if lightmap.indirect {
+        crate::scene::MAX_DEPTH as u64
+    } else {
+        1
+    };
+    if deposits > lightmap.photons.saturating_mul(per_photon) {
         return Err(format!(
             "{deposits} photon deposits but only {} photons",
             lightmap.photons

@@ -75,8 +75,14 @@ pub fn file_record(lightmap: &Lightmap, texel_size: f32) -> String {
         .iter()
         .map(|q| format!("{:016x}", q.to_bits()))
         .collect();
+    // caustic lightmaps keep the record they always had; indirect ones say so
+    let kind = if lightmap.indirect {
+        "kind=indirect\n"
+    } else {
+        ""
+    };
     format!(
-        "version={}\nscene_hash={:016x}\nphotons={}\nphoton_batches={}\nquantum={}\ntexel_size={:08x}\n",
+        "version={}\nscene_hash={:016x}\nphotons={}\nphoton_batches={}\nquantum={}\ntexel_size={:08x}\n{kind}",
         env!("CARGO_PKG_VERSION"),
         lightmap.scene_hash,
         lightmap.photons,
