@@ -39,9 +39,9 @@ pub enum Lightmaps {
     /// if one was stored (made now where the scene asks for it and none was).
     Given {
         /// The caustic lightmap.
-        caustic: Lighting,
+        caustic: Box<Lighting>,
         /// The indirect light, on the scene's indirect texels.
-        indirect: Option<Lighting>,
+        indirect: Option<Box<Lighting>>,
     },
     /// None: forward-only, plain raytracing without caustics.
     Off,
@@ -122,7 +122,7 @@ pub fn render(scene: &Scene, integrator: &Integrator, progress: &dyn Progress) -
                 }
                 _ => None,
             };
-            let indirect = indirect.as_ref().or(made.as_ref().map(|m| &m.lighting));
+            let indirect = indirect.as_deref().or(made.as_ref().map(|m| &m.lighting));
             Rendered {
                 image: eye(scene, Some(caustic), indirect, progress),
                 lighting: None,

@@ -415,7 +415,7 @@ fn render_with_lightmap(scene: &Path, lm: &Path) -> Result<bool, String> {
     let r = arvo::render::render(
         &s,
         &Integrator::TwoPass(Lightmaps::Given {
-            caustic: lighting,
+            caustic: Box::new(lighting),
             indirect: None,
         }),
         &Silent,

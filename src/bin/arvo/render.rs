@@ -49,7 +49,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
                     )?),
                     _ => None,
                 };
-                Integrator::TwoPass(Lightmaps::Given { caustic, indirect })
+                Integrator::TwoPass(Lightmaps::Given {
+                    caustic: Box::new(caustic),
+                    indirect: indirect.map(Box::new),
+                })
             }
             None => Integrator::TwoPass(Lightmaps::Shoot),
         },
