@@ -206,8 +206,9 @@ fn forward_only_error_on_caustic_pixels_does_not_fall_while_two_pass_converges()
     // The truth and the caustic pixels both come from an independent integrator (light
     // tracing, first diffuse vertex only: the paths two-pass models), not from two-pass, so
     // neither assertion holds by construction: forward-only stays far from the truth there
-    // however many samples it takes, and two-pass gets close.
-    let s = scene(BALL);
+    // however many samples it takes, and two-pass gets close. Indirect light is off: this
+    // truth holds only the paths two-pass then computes.
+    let s = scene(&BALL.replace("[lightmap]\n", "[lightmap]\nindirect = false\n"));
     let truth = light_trace(&s, 16_000_000, 5, 1, &|| {});
     let mut flat = scene(BALL);
     flat.settings.spp = 64;

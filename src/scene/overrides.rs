@@ -31,6 +31,8 @@ pub struct Overrides {
     pub noise_target: Option<f64>,
     /// Fixed texels even where the scene asks for adaptive ones.
     pub fixed_texels: bool,
+    /// No indirect light even where the scene asks for it.
+    pub no_indirect: bool,
 }
 
 impl Overrides {
@@ -52,6 +54,10 @@ impl Overrides {
         s.seed = self.seed.unwrap_or(s.seed);
         s.exposure = self.exposure.unwrap_or(s.exposure);
         scene.light.photons = self.photons.unwrap_or(scene.light.photons);
+        if self.no_indirect {
+            scene.light.indirect = false;
+            scene.indirect_layout = None;
+        }
         if self.fixed_texels {
             scene.light.adaptive = None;
             return;

@@ -174,6 +174,12 @@ pub fn run(
         "{} diffuse pixels, {} caustic pixels",
         counts.0, counts.1
     ));
+    // with indirect light two-pass computes every path: its model is the truth (the model
+    // reference still picks the caustic pixels)
+    if base.light.indirect {
+        log("indirect light on: the model errors are taken against the truth");
+    }
+    let model_judge = if base.light.indirect { &truth } else { &model };
     let errors = |img: &Image, reference: &Image| Errors {
         diffuse: compare(img, reference, Some(&diffuse)),
         caustic: compare(img, reference, Some(&caustic)),
@@ -192,7 +198,7 @@ pub fn run(
                 unit: kind.unit(),
                 seconds: t.elapsed().as_secs_f64(),
                 truth: errors(&img, &truth),
-                model: errors(&img, &model),
+                model: errors(&img, model_judge),
                 lightmap_bytes,
             };
             log(&run.summary());

@@ -59,7 +59,7 @@ pub struct Common {
     pub quiet: bool,
 }
 
-/// Adaptive lightmap flags (they override `[lightmap]` adaptive, budget_mb, noise_target).
+/// Lightmap flags (they override `[lightmap]` adaptive, budget_mb, noise_target, indirect).
 #[derive(Args)]
 pub struct AdaptiveArgs {
     /// Adaptive lightmaps: a pilot (a quarter more photons) decides a quadtree of texels per
@@ -76,6 +76,10 @@ pub struct AdaptiveArgs {
     /// Fixed texels (lightmap.texel_size) even where the scene asks for adaptive ones.
     #[arg(long, conflicts_with_all = ["adaptive", "lightmap_budget", "noise_target"])]
     pub fixed_texels: bool,
+    /// No indirect light (light bounced between diffuse surfaces): caustics and direct light
+    /// only, as `[lightmap] indirect = false`.
+    #[arg(long)]
+    pub no_indirect: bool,
 }
 
 impl AdaptiveArgs {
@@ -86,6 +90,7 @@ impl AdaptiveArgs {
             lightmap_budget: self.lightmap_budget,
             noise_target: self.noise_target,
             fixed_texels: self.fixed_texels,
+            no_indirect: self.no_indirect,
             ..Overrides::default()
         }
     }
@@ -137,7 +142,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value_t = IntegratorArg::Twopass)]
     pub integrator: IntegratorArg,
     /// Light tracing only: connect photons to the camera from at most this many diffuse
-    /// vertices (default: all; 1 keeps exactly the paths two-pass models, L S* D E).
+    /// vertices (default: all; 1 keeps exactly the paths two-pass models without indirect light, L S* D E).
     #[arg(long, default_value_t = u32::MAX, hide_default_value = true)]
     pub diffuse_depth: u32,
     /// Also write per-pixel buffers of the primary hits here: hit kind masks (diffuse,

@@ -15,6 +15,10 @@ pub fn run(args: &MergeArgs) -> Result<()> {
         .collect();
     let with = beside.iter().filter(|p| p.exists()).count();
     if with != 0 && with != beside.len() {
+        // an input that is itself unreadable is the first thing to say
+        for input in &args.inputs {
+            lightmap::read(input)?;
+        }
         let missing = args.inputs.iter().zip(&beside).find(|(_, b)| !b.exists());
         let (input, _) = missing.expect("some input lacks its indirect part");
         return Err(Error::input(

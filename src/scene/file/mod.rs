@@ -128,7 +128,7 @@ impl Default for LightmapFile {
             adaptive: false,
             budget_mb: DEFAULT_BUDGET_MB,
             noise_target: DEFAULT_NOISE_TARGET,
-            indirect: false,
+            indirect: true,
         }
     }
 }
