@@ -110,3 +110,39 @@ fn half_turns_and_more_over_the_shutter_are_refused() {
         "{err}"
     );
 }
+
+#[test]
+fn shadow_rays_and_camera_rays_see_moving_shapes_alike() {
+    // Any-hit (shadow rays) and closest-hit queries of the same ray at the same shutter time
+    // must agree on whether something lies within its length, moving shapes included: rays
+    // from floor points toward the light, through the rolling ball's swept bounds.
+    let s = arvo::scene::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenes/motion_ball.toml"
+    )))
+    .unwrap();
+    let light = glam::Vec3A::new(-0.8, 2.8, 1.0);
+    let (mut blocked, mut disagree) = (0, 0);
+    for i in 0..200 {
+        for j in 0..20 {
+            let p = glam::Vec3A::new(
+                -1.5 + 3.0 * i as f32 / 200.0,
+                1e-3,
+                -1.0 + 2.0 * j as f32 / 20.0,
+            );
+            let time = ((i * 7 + j * 13) % 17) as f32 / 16.0;
+            let to = light - p;
+            let dist = to.length();
+            let ray = obvhs::ray::Ray::new(p, to / dist, 0.0, dist);
+            let any = s.accel.occluded(&ray, time);
+            let near = s.accel.arrive(&ray, time).is_some_and(|a| a.t < dist);
+            blocked += near as usize;
+            disagree += (any != near) as usize;
+        }
+    }
+    assert!(blocked > 50, "only {blocked} rays blocked");
+    assert_eq!(
+        disagree, 0,
+        "{disagree} of 4000 rays: any-hit and closest-hit disagree ({blocked} blocked)"
+    );
+}
