@@ -268,6 +268,12 @@ fn the_indirect_part_is_stored_beside_the_lightmap_and_merges_exactly() {
         std::fs::read(at("read.exr")).unwrap(),
     );
     assert!(a == b, "the stored lightmaps draw another image");
+    // inspect shows both parts
+    let o = common::arvo(&["inspect", &at("m.exr"), "--json"]);
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["kind"], "caustic");
+    assert_eq!(doc["indirect"]["kind"], "indirect");
+    assert_eq!(doc["indirect"]["photons"], 200000);
     std::fs::remove_file(at("s0.indirect.exr")).unwrap();
     let o = common::arvo(&["merge", &at("s1.exr"), &at("s0.exr"), "-o", &at("x.exr")]);
     assert_eq!(o.status.code(), Some(2));

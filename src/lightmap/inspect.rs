@@ -135,6 +135,7 @@ pub fn json(
         "photons": lightmap.photons,
         "photon_batches": lightmap.batches,
         "texel_size": header.texel_size,
+        "kind": if lightmap.indirect { "indirect" } else { "caustic" },
         "patches": rows,
     })
 }

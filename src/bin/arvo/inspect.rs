@@ -1,4 +1,5 @@
-//! `arvo inspect`: what a lightmap file holds, as a table or JSON, and false-colour PNGs.
+//! `arvo inspect`: what a lightmap file holds, as a table or JSON, and false-colour PNGs; its
+//! indirect part beside it (NAME.indirect.exr) the same way.
 
 use crate::args::InspectArgs;
 use crate::progress::say;
@@ -6,32 +7,49 @@ use arvo::lightmap::{self, inspect};
 use arvo::{Error, Result};
 
 /// `arvo inspect`: prints a row per patch; with --out, writes a PNG per patch and an atlas.
+/// The indirect part, where one lies beside the file, follows: its own table, the JSON
+/// document's `indirect` field, PNGs in DIR/indirect.
 pub fn run(args: &InspectArgs) -> Result<()> {
     let (lm, patches, header) = lightmap::read(&args.lightmap)?;
     let rows = inspect::summarize(&lm, &patches);
+    let beside = lightmap::indirect_path(&args.lightmap);
+    let indirect = match beside.exists() {
+        true => Some(lightmap::read(&beside)?),
+        false => None,
+    };
     if args.json {
-        let doc = inspect::json(&args.lightmap, &lm, &header, &rows);
+        let mut doc = inspect::json(&args.lightmap, &lm, &header, &rows);
+        if let Some((lm, patches, header)) = &indirect {
+            let rows = inspect::summarize(lm, patches);
+            doc["indirect"] = inspect::json(&beside, lm, header, &rows);
+        }
         let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::Input(e.to_string()))?;
         say!("{text}");
     } else {
         say!("{}", inspect::table(&args.lightmap, &lm, &header, &rows));
-        let beside = lightmap::indirect_path(&args.lightmap);
-        if beside.exists() {
-            let (lm, patches, header) = lightmap::read(&beside)?;
-            let rows = inspect::summarize(&lm, &patches);
+        if let Some((lm, patches, header)) = &indirect {
+            let rows = inspect::summarize(lm, patches);
             say!(
                 "indirect part:\n{}",
-                inspect::table(&beside, &lm, &header, &rows)
+                inspect::table(&beside, lm, header, &rows)
             );
         }
     }
     if let Some(dir) = &args.out {
         inspect::write_pngs(dir, &patches)?;
+        if let Some((_, patches, _)) = &indirect {
+            inspect::write_pngs(&dir.join("indirect"), patches)?;
+        }
         if !args.json {
             say!(
-                "wrote {} patch images and atlas.png to {}",
+                "wrote {} patch images and atlas.png to {}{}",
                 patches.len(),
-                dir.display()
+                dir.display(),
+                if indirect.is_some() {
+                    " (the indirect part's in indirect/)"
+                } else {
+                    ""
+                }
             );
         }
     }
