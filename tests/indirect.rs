@@ -281,3 +281,34 @@ fn the_indirect_part_is_stored_beside_the_lightmap_and_merges_exactly() {
     assert!(!dir.join("x.exr").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_distance_field_enclosure_receives_and_passes_on_indirect_light() {
+    // The enclosure's series again, with the walls a hollow distance field (a 2.4 m box minus
+    // a 2 m one): its inside receives the photons and sends them on, so the flux stored after
+    // the first diffuse vertex is Phi a / (1 - a), within the same 2e-3.
+    let a = 0.5f32;
+    let text = format!(
+        "[render]\nwidth = 8\nheight = 8\n[lightmap]\ntexel_size = 0.05\nmax_depth = 256\n[camera]\nposition = [0.0, 0.0, 0.9]\nlook_at = [0.0, 0.0, -1.0]\nfov = 30.0\n[materials.wall]\ntype = \"diffuse\"\nalbedo = [{a}, {a}, {a}]\n[[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n[[shapes]]\ntype = \"sdf\"\nmaterial = \"wall\"\nsdf = {{ op = \"subtraction\", from = {{ op = \"box\", size = [2.4, 2.4, 2.4] }}, remove = {{ op = \"box\", size = [2.0, 2.0, 2.0] }} }}\n"
+    );
+    let s = scene(&text);
+    let opts = LightPassOptions {
+        photons: 1 << 17,
+        seed: 5,
+        shard: (0, 1),
+    };
+    let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
+    let (inflow, outflow) = ledger.totals();
+    assert_eq!(inflow, outflow);
+    let e = lighting.lightmap.irradiance(&lighting.layout.areas);
+    let flux: f64 = e
+        .iter()
+        .zip(&lighting.layout.areas)
+        .map(|(e, &area)| e.x as f64 * area as f64)
+        .sum();
+    let want = 4.0 * PI * a as f64 / (1.0 - a as f64);
+    assert!(
+        (flux / want - 1.0).abs() < 2e-3,
+        "stored flux {flux} W, the series gives {want} W"
+    );
+}
