@@ -1,8 +1,8 @@
 //! Caustic-pixel error against eye samples per pixel, from one stored lightmap: how much of
 //! two-pass's error is the eye pass's sampling of a lightmap sharper than a pixel.
 //!
-//! Per scene: a model reference (light tracing of the paths two-pass computes, L S* D E, with
-//! its own seed), the caustic pixels (`reference::images::caustic_mask`), one adaptive light
+//! Per scene, indirect light off: a model reference (light tracing of the paths two-pass then
+//! computes, L S* D E, with its own seed), the caustic pixels (`reference::images::caustic_mask`), one adaptive light
 //! pass, then the eye pass on that one lightmap at each spp, timed (median of `--repeats`).
 //! Prints a Markdown table: scene, spp, caustic-pixel RMSE, diffuse-pixel RMSE, eye seconds.
 //!
@@ -62,6 +62,8 @@ fn main() -> arvo::Result<()> {
             width: Some(args.width),
             photons: Some(args.photons),
             adaptive: true,
+            // the model reference holds the paths two-pass computes without indirect light
+            no_indirect: true,
             ..Overrides::default()
         };
         let mut scene = load_with(path, &overrides)?;
