@@ -312,3 +312,41 @@ fn a_distance_field_enclosure_receives_and_passes_on_indirect_light() {
         "stored flux {flux} W, the series gives {want} W"
     );
 }
+
+#[test]
+fn glass_and_dispersion_inside_the_enclosure_keep_the_series() {
+    // A lossless dispersive glass ball beside the light inside the enclosure: glass only
+    // redirects photons (Fresnel choices carry the full flux, no absorption), so every photon
+    // still reaches its k-th diffuse vertex with a^(k-1) of its flux and the stored flux stays
+    // Phi a / (1 - a), now through specular and spectral paths. Each photon carries one
+    // wavelength weighted back to RGB, which adds noise: about 0.6 relative per photon per
+    // channel, 1.2e-3 over 2^18 photons; 6e-3 is 5 of those.
+    let a = 0.5f32;
+    let text = enclosure(a, true).replace(
+        "[[lights]]",
+        "[materials.glass]\ntype = \"dielectric\"\nior = 1.5\nabbe = 20.0\n[[shapes]]\ntype = \"sphere\"\nmaterial = \"glass\"\ncenter = [0.4, 1.0, 0.0]\nradius = 0.25\n[[lights]]",
+    );
+    let s = scene(&text);
+    assert!(s.spectral, "the glass disperses");
+    let opts = LightPassOptions {
+        photons: 1 << 18,
+        seed: 9,
+        shard: (0, 1),
+    };
+    let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
+    let (inflow, outflow) = ledger.totals();
+    assert_eq!(inflow, outflow);
+    let e = lighting.lightmap.irradiance(&lighting.layout.areas);
+    let want = 4.0 * PI * a as f64 / (1.0 - a as f64);
+    for c in 0..3 {
+        let flux: f64 = e
+            .iter()
+            .zip(&lighting.layout.areas)
+            .map(|(e, &area)| e[c] as f64 * area as f64)
+            .sum();
+        assert!(
+            (flux / want - 1.0).abs() < 6e-3,
+            "channel {c}: stored flux {flux} W, the series gives {want} W"
+        );
+    }
+}
