@@ -164,23 +164,16 @@ impl EyePass<'_> {
         let Some(lighting) = self.lighting else {
             return Vec3A::ZERO;
         };
-        self.caustic(lighting, arrival, stratum, time) + self.indirect(lighting, arrival)
-    }
-
-    /// The indirect part of the lightmap at a diffuse point: its smooth (bilinear) lookup on
-    /// its own coarse texels, which share the lightmap's patches and (u, v).
-    #[inline]
-    fn indirect(&self, lighting: &Irradiance, arrival: &Arrival) -> Vec3A {
-        let Some(indirect) = lighting.indirect() else {
+        let sh = &arrival.sh;
+        let shape = self.scene.accel.shape(sh);
+        // the caustic and the indirect texels share patches and (u, v): one lookup serves both
+        let Some(at) = lighting
+            .layout()
+            .coords(shape, &sh.info, sh.local_p, arrival.front)
+        else {
             return Vec3A::ZERO;
         };
-        let (layout, sh) = (indirect.layout(), &arrival.sh);
-        let shape = self.scene.accel.shape(sh);
-        layout
-            .coords(shape, &sh.info, sh.local_p, arrival.front)
-            .map_or(Vec3A::ZERO, |(patch, u, v)| {
-                layout.filtered(indirect.texels(), patch, sh.info.local, u, v)
-            })
+        self.caustic(lighting, arrival, at, stratum, time) + indirect(lighting, sh.info.local, at)
     }
 
     /// The caustic part of the lightmap at a diffuse point. Seen
@@ -193,20 +186,19 @@ impl EyePass<'_> {
         &self,
         lighting: &Irradiance,
         arrival: &Arrival,
+        (patch, u, v): (usize, f32, f32),
         stratum: Option<&Stratum>,
         time: f32,
     ) -> Vec3A {
         let (layout, e) = (lighting.layout(), lighting.texels());
         let (sh, front) = (&arrival.sh, arrival.front);
         let shape = self.scene.accel.shape(sh);
-        let Some((patch, u, v)) = layout.coords(shape, &sh.info, sh.local_p, front) else {
-            return Vec3A::ZERO;
-        };
         let smooth = layout.filtered(e, patch, sh.info.local, u, v);
         let Some(st) = stratum.filter(|_| sh.mover == STATIC) else {
             return smooth;
         };
-        let Some(chart) = layout.chart(shape, &sh.info, sh.p, arrival.ng, front) else {
+        let Some(chart) = layout.chart(shape, &sh.info, sh.p, arrival.ng, front, (patch, u, v))
+        else {
             return smooth;
         };
         let own = e[layout.texel(patch, sh.info.local, u, v)];
@@ -233,6 +225,15 @@ impl EyePass<'_> {
         })
         .unwrap_or(smooth)
     }
+}
+
+/// The indirect part of `lighting` at (u, v) of `patch` (`local`: the triangle within a mesh
+/// patch): its smooth (bilinear) lookup on its own coarse texels.
+#[inline]
+fn indirect(lighting: &Irradiance, local: u32, (patch, u, v): (usize, f32, f32)) -> Vec3A {
+    lighting.indirect().map_or(Vec3A::ZERO, |i| {
+        i.layout().filtered(i.texels(), patch, local, u, v)
+    })
 }
 
 /// A secondary ray from `p`, offset toward the side of `side_normal`.

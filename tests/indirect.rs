@@ -29,6 +29,16 @@ fn enclosure(a: f32, indirect: bool) -> String {
     text
 }
 
+/// The flux (W) a lighting holds in channel `c`: irradiance x area over its texels.
+fn stored_flux(lighting: &arvo::lightmap::Lighting, c: usize) -> f64 {
+    let areas = &lighting.layout.areas;
+    let e = lighting.lightmap.irradiance(areas);
+    e.iter()
+        .zip(areas)
+        .map(|(e, &a)| e[c] as f64 * a as f64)
+        .sum()
+}
+
 #[test]
 fn a_closed_enclosure_holds_the_interreflection_series() {
     // Every photon's flux reaches a wall, a of it leaves again and reaches another wall, and
@@ -49,12 +59,7 @@ fn a_closed_enclosure_holds_the_interreflection_series() {
         let (inflow, outflow) = ledger.totals();
         assert_eq!(inflow, outflow, "albedo {a}: the ledger balances exactly");
         let lm = &lighting.lightmap;
-        let e = lm.irradiance(&lighting.layout.areas);
-        let flux: f64 = e
-            .iter()
-            .zip(&lighting.layout.areas)
-            .map(|(e, &area)| e.x as f64 * area as f64)
-            .sum();
+        let flux = stored_flux(&lighting, 0);
         let phi = 4.0 * PI;
         let want = phi * a as f64 / (1.0 - a as f64);
         assert!(
@@ -300,12 +305,7 @@ fn a_distance_field_enclosure_receives_and_passes_on_indirect_light() {
     let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);
-    let e = lighting.lightmap.irradiance(&lighting.layout.areas);
-    let flux: f64 = e
-        .iter()
-        .zip(&lighting.layout.areas)
-        .map(|(e, &area)| e.x as f64 * area as f64)
-        .sum();
+    let flux = stored_flux(&lighting, 0);
     let want = 4.0 * PI * a as f64 / (1.0 - a as f64);
     assert!(
         (flux / want - 1.0).abs() < 2e-3,
@@ -336,14 +336,9 @@ fn glass_and_dispersion_inside_the_enclosure_keep_the_series() {
     let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);
-    let e = lighting.lightmap.irradiance(&lighting.layout.areas);
     let want = 4.0 * PI * a as f64 / (1.0 - a as f64);
     for c in 0..3 {
-        let flux: f64 = e
-            .iter()
-            .zip(&lighting.layout.areas)
-            .map(|(e, &area)| e[c] as f64 * area as f64)
-            .sum();
+        let flux = stored_flux(&lighting, c);
         assert!(
             (flux / want - 1.0).abs() < 6e-3,
             "channel {c}: stored flux {flux} W, the series gives {want} W"

@@ -43,8 +43,8 @@ pub struct Chart {
 
 impl Layout {
     /// The chart of `shape`'s patch at surface point `p` (geometric normal `ng`) on its `front`
-    /// side, or None where it has no patch or (curved shapes) the patch changes within the
-    /// finite-difference step of the tangent map.
+    /// side, whose `coords` are `(patch, u, v)`, or None where (curved shapes) the patch changes within
+    /// the finite-difference step of the tangent map.
     pub fn chart(
         &self,
         shape: &Shape,
@@ -52,8 +52,8 @@ impl Layout {
         p: Vec3A,
         ng: Vec3A,
         front: bool,
+        (patch, u, v): (usize, f32, f32),
     ) -> Option<Chart> {
-        let (patch, u, v) = self.coords(shape, info, p, front)?;
         let flat = |du, dv, domain| Some((du, dv, domain, true));
         let (du, dv, domain, exact) = match shape {
             Shape::Quad(q) => flat_quad(q.edge_u, q.edge_v),
