@@ -31,7 +31,7 @@ pub struct Overrides {
     pub noise_target: Option<f64>,
     /// Fixed texels even where the scene asks for adaptive ones.
     pub fixed_texels: bool,
-    /// No indirect light even where the scene asks for it.
+    /// No indirect light even where the scene asks for it (its texels are not even built).
     pub no_indirect: bool,
 }
 
@@ -79,7 +79,7 @@ impl Overrides {
 
 /// Reads and builds the scene at `path` with `overrides`, and validates the result.
 pub fn load_with(path: &Path, overrides: &Overrides) -> Result<Scene> {
-    let mut scene = build::load_with(path, overrides.texel_size)?;
+    let mut scene = build::load_with(path, overrides.texel_size, overrides.no_indirect)?;
     if *overrides != Overrides::default() {
         overrides.apply(&mut scene);
         let checked = scene.settings.validate().and(scene.light.validate());

@@ -18,6 +18,10 @@ fn overrides(args: &RenderArgs) -> Overrides {
         seed: args.seed,
         exposure: args.exposure,
         photons: args.photons,
+        // forward-only and the reference integrators read no lightmap
+        no_indirect: args.adaptive.no_indirect
+            || args.forward_only
+            || args.integrator != IntegratorArg::Twopass,
         ..args.adaptive.overrides()
     }
 }

@@ -28,27 +28,35 @@ const MAX_TEXELS: usize = 6 << 20;
 
 /// Reads and builds the scene at `path`.
 pub fn load(path: &Path) -> Result<Scene> {
-    load_with(path, None)
+    load_with(path, None, false)
 }
 
-/// Reads and builds the scene at `path`, with `texel_size` (m) replacing `lightmap.texel_size`.
-pub fn load_with(path: &Path, texel_size: Option<f32>) -> Result<Scene> {
+/// Reads and builds the scene at `path`, with `texel_size` (m) replacing `lightmap.texel_size`
+/// and, if `no_indirect`, `lightmap.indirect` off (its texels are then never built).
+pub fn load_with(path: &Path, texel_size: Option<f32>, no_indirect: bool) -> Result<Scene> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Error::input(path, format!("cannot read scene file: {e}")))?;
-    parse_with(&text, path, texel_size)
+    parse_with(&text, path, texel_size, no_indirect)
 }
 
 /// Builds a scene from TOML `text`; `path` names it in messages and anchors relative mesh paths.
 pub fn parse(text: &str, path: &Path) -> Result<Scene> {
-    parse_with(text, path, None)
+    parse_with(text, path, None, false)
 }
 
-/// `parse`, with `texel_size` (m) replacing `lightmap.texel_size`.
-pub fn parse_with(text: &str, path: &Path, texel_size: Option<f32>) -> Result<Scene> {
+/// `parse`, with `texel_size` (m) replacing `lightmap.texel_size` and, if `no_indirect`,
+/// `lightmap.indirect` off.
+pub fn parse_with(
+    text: &str,
+    path: &Path,
+    texel_size: Option<f32>,
+    no_indirect: bool,
+) -> Result<Scene> {
     let mut file: SceneFile = toml::from_str(text).map_err(|e| toml_error(text, path, e))?;
     if texel_size.is_some() {
         file.lightmap.texel_size = texel_size;
     }
+    file.lightmap.indirect &= !no_indirect;
     Builder::new(path)
         .scene(file)
         .map_err(|m| Error::input(path, m))
