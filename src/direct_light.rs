@@ -1,5 +1,6 @@
-//! Direct irradiance at a diffuse point: one shadow ray per light (area lights sampled by
-//! solid angle or area, so soft shadows). Shared by the eye pass and the path tracer.
+//! Direct irradiance at a diffuse point: one shadow ray per point-like light, `points` per
+//! area light (sampled by solid angle or area, so soft shadows). Shared by the eye pass and
+//! the path tracer.
 
 use crate::geometry::offset_origin;
 use crate::scene::Scene;
@@ -8,22 +9,30 @@ use obvhs::ray::Ray;
 
 /// Irradiance at a diffuse point from every light, through shadow rays. Specular objects
 /// block shadow rays. `ng`, `ns` face the side the light is gathered on; `time` is the
-/// shutter fraction the shadow rays see the scene at; `sample(i)` gives the 2D sample for
-/// light `i`.
+/// shutter fraction the shadow rays see the scene at; an area light is the mean of `points`
+/// shadow rays, `sample(i, j)` giving the 2D sample of point `j` on light `i`.
 pub fn irradiance(
     scene: &Scene,
     p: Vec3A,
-    ng: Vec3A,
-    ns: Vec3A,
+    (ng, ns): (Vec3A, Vec3A),
     time: f32,
-    mut sample: impl FnMut(usize) -> (f32, f32),
+    points: u32,
+    mut sample: impl FnMut(usize, u32) -> (f32, f32),
 ) -> Vec3A {
     let origin = offset_origin(p, ng);
     let toward = |wi: Vec3A| ns.dot(wi).max(0.0) * (ng.dot(wi) > 0.0) as u8 as f32;
     let seen = |wi: Vec3A, dist: f32| visible(scene, origin, wi, dist, time);
     let mut e = Vec3A::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
-        e += light.irradiance_at(p, toward, seen, || sample(i));
+        if !light.is_area() || points <= 1 {
+            e += light.irradiance_at(p, toward, seen, || sample(i, 0));
+            continue;
+        }
+        let mut sum = Vec3A::ZERO;
+        for j in 0..points {
+            sum += light.irradiance_at(p, toward, seen, || sample(i, j));
+        }
+        e += sum / points as f32;
     }
     e
 }

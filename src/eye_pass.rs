@@ -51,7 +51,11 @@ impl EyePass<'_> {
     fn pixel(&self, x: u32, y: u32) -> Vec3A {
         let s = &self.scene.settings;
         let pixel = (y as u64) << 32 | x as u64;
-        let mut sampler = PixelSampler::new(stream(s.seed, pixel), s.spp);
+        let mut sampler = PixelSampler::with_light_points(
+            stream(s.seed, pixel),
+            s.spp,
+            s.light_samples_per_sample(),
+        );
         let (spectral, moving) = (self.scene.spectral, self.scene.motion_blur);
         let mut sum = Vec3A::ZERO;
         for k in 0..s.spp {
@@ -104,9 +108,14 @@ impl EyePass<'_> {
             Material::Diffuse { albedo } => {
                 albedo
                     * FRAC_1_PI
-                    * (direct_light::irradiance(scene, sh.p, ng, ns, smp.time, |i| {
-                        sampler.get_2d(smp.k, FIRST_LIGHT_DIM + i)
-                    }) + self.lightmap(&arrival, stratum, smp.time))
+                    * (direct_light::irradiance(
+                        scene,
+                        sh.p,
+                        (ng, ns),
+                        smp.time,
+                        sampler.light_points(),
+                        |i, j| sampler.get_light_2d(smp.k, j, FIRST_LIGHT_DIM + i),
+                    ) + self.lightmap(&arrival, stratum, smp.time))
             }
             Material::Mirror { reflectance } => {
                 let w = weight * reflectance;
@@ -193,15 +202,16 @@ impl EyePass<'_> {
         let (layout, e) = (lighting.layout(), lighting.texels());
         let (sh, front) = (&arrival.sh, arrival.front);
         let shape = self.scene.accel.shape(sh);
-        let smooth = layout.filtered(e, patch, sh.info.local, u, v);
+        let local = sh.info.local;
+        let smooth = |u, v| layout.filtered(e, patch, local, u, v);
         let Some(st) = stratum.filter(|_| sh.mover == STATIC) else {
-            return smooth;
+            return smooth(u, v);
         };
         let Some(chart) = layout.chart(shape, &sh.info, sh.p, arrival.ng, front, (patch, u, v))
         else {
-            return smooth;
+            return smooth(u, v);
         };
-        let own = e[layout.texel(patch, sh.info.local, u, v)];
+        let own = || e[layout.texel(patch, local, u, v)];
         let (s, accel) = (&self.scene.settings, &self.scene.accel);
         let rays = self.scene.camera.film_rays(s.width, s.height, st.lens);
         let cell = footprint::Cell {
@@ -223,7 +233,7 @@ impl EyePass<'_> {
                     })
             }
         })
-        .unwrap_or(smooth)
+        .unwrap_or_else(|| smooth(u, v))
     }
 }
 

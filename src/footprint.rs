@@ -23,6 +23,10 @@ const MAX_VERTICES: usize = 16;
 
 /// Sub-cells per side of a film cell, each tested for visibility with one ray.
 pub const VISIBILITY_SIDE: u32 = 2;
+/// Corners per side of a film cell's sub-cells.
+const GRID: usize = VISIBILITY_SIDE as usize + 1;
+/// Sub-cells of a film cell.
+const SUB_CELLS: usize = (VISIBILITY_SIDE * VISIBILITY_SIDE) as usize;
 
 /// The half-planes k . (U, V, W) >= 0 of the unit square: 0 <= u, v <= 1.
 const SQUARE: [[f64; 3]; 4] = [
@@ -200,44 +204,67 @@ pub struct Cell {
 }
 
 /// The film-space mean over `cell` of what a sample there reads of `field` on `chart`'s
-/// patch, seen with `rays`, or None where the cell covers less than the texel under its
-/// centre (a smooth point lookup serves better there). Each of the cell's
-/// `VISIBILITY_SIDE`^2 sub-cells adds the texels its part on the patch covers, weighted by
+/// patch, seen with `rays`, or None where the sample's own smooth lookup should stand.
+///
+/// Where the texels are finer than the cell, each of the cell's `VISIBILITY_SIDE`^2
+/// sub-cells adds the piecewise-constant texels its part on the patch covers, weighted by
 /// their exact film areas, when `seen` (the ray origin, unit direction and distance to the
-/// plane at a point of that part) says the patch is visible there; `own` (the value of the
-/// sample's own texel) stands in for the rest: parts off the patch and hidden ones. As a
-/// sample lands on the patch with probability (its visible film area / the cell's) and `own`
-/// is then the texels' mean over that area, the expectation stays the box filter of the
-/// piecewise-constant texels over the cell.
+/// plane at a point of that part) says the patch is visible there; `own()` (the sample's own
+/// texel) stands in for the rest: parts off the patch and hidden ones. As a sample lands on
+/// the patch with probability (its visible film area / the cell's) and `own` is then the
+/// texels' mean over that area, the expectation stays the box filter over the cell.
+/// Where they are coarser, None.
 pub fn mean(
     layout: &Layout,
     field: &[Vec3A],
     chart: &Chart,
     rays: FilmRays,
     cell: Cell,
-    own: Vec3A,
+    own: impl FnOnce() -> Vec3A,
     mut seen: impl FnMut(Vec3A, Vec3A, f32) -> bool,
 ) -> Option<Vec3A> {
     let proj = Projection::new(chart, rays)?;
     let side = cell.side as f64;
-    let whole = proj.rect(cell.x as f64, cell.y as f64, side, side);
-    if !finer_than_cell(layout, chart, &whole) {
-        return None;
-    }
+    let (x0, y0) = (cell.x as f64, cell.y as f64);
+    let whole = proj.rect(x0, y0, side, side);
     let domain = match chart.domain {
         Domain::Square => &SQUARE[..],
         Domain::Triangle => &TRIANGLE[..],
     };
+    let on_domain = |p: &[f64; 5]| {
+        domain
+            .iter()
+            .all(|k| k[0] * p[2] + k[1] * p[3] + k[2] * p[4] > 0.0)
+    };
+    if !finer_than_cell(layout, chart, &whole) {
+        return None;
+    }
+    // the sub-cells' corners, row by row
     let sub = side / VISIBILITY_SIDE as f64;
+    let corners: [[f64; 5]; GRID * GRID] = std::array::from_fn(|i| {
+        let (cx, cy) = ((i % GRID) as f64, (i / GRID) as f64);
+        proj.vertex(x0 + cx * sub, y0 + cy * sub)
+    });
+    let quad = |c: [usize; 4]| {
+        let mut p = Polygon::EMPTY;
+        for i in c {
+            p.push(corners[i]);
+        }
+        p
+    };
+    // the cell's image is convex: with its corners inside the domain, no sub-cell needs clipping
+    let inside = whole.v[..whole.n].iter().all(on_domain);
     let sub_area = sub * sub;
     let (mut sum, mut own_area) = (DVec3::ZERO, 0.0);
-    for i in 0..VISIBILITY_SIDE * VISIBILITY_SIDE {
-        let x = cell.x as f64 + (i % VISIBILITY_SIDE) as f64 * sub;
-        let y = cell.y as f64 + (i / VISIBILITY_SIDE) as f64 * sub;
-        let on = domain
-            .iter()
-            .fold(proj.rect(x, y, sub, sub), |p, &k| p.clip(k));
-        let covered = on.area();
+    for i in 0..SUB_CELLS {
+        let c = (i / VISIBILITY_SIDE as usize) * GRID + i % VISIBILITY_SIDE as usize;
+        let square = quad([c, c + 1, c + GRID + 1, c + GRID]);
+        let on = if inside {
+            square
+        } else {
+            domain.iter().fold(square, |p, &k| p.clip(k))
+        };
+        let covered = if inside { sub_area } else { on.area() };
         if covered <= 0.0 {
             own_area += sub_area;
             continue;
@@ -251,8 +278,12 @@ pub fn mean(
         sum += integrate(layout, field, chart, &on);
         own_area += (sub_area - covered).max(0.0);
     }
-    let total = sub_area * (VISIBILITY_SIDE * VISIBILITY_SIDE) as f64;
-    Some(((sum + own_area * own.as_dvec3()) / total).as_vec3a())
+    let own = if own_area > 0.0 {
+        own().as_dvec3()
+    } else {
+        DVec3::ZERO
+    };
+    Some(((sum + own_area * own) / (side * side)).as_vec3a())
 }
 
 /// Whether the texel under the centre of film cell `whole` is smaller than the cell's

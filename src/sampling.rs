@@ -33,13 +33,54 @@ pub fn stream(seed: u64, index: u64) -> SmallRng {
 /// dimension pair takes one jittered cell of an sqrt(n) x sqrt(n) grid per sample. Dimension 0
 /// (the film position) visits the cells in order; each further pair (a light) visits them in its
 /// own random affine order `k -> a k + c mod n` (a coprime with n), drawn per pixel, so light
-/// samples are stratified but not correlated with the film position or with each other. Pairs
-/// past `STRATIFIED_DIMS`, and counts that are not squares, get plain uniform random points.
+/// samples are stratified but not correlated with the film position or with each other. An
+/// area light draws `m` points per camera sample, `n m` per pixel, stratified the same way over
+/// a grid of `n m` cells (`get_light_2d`). Pairs past `STRATIFIED_DIMS`, and counts that are
+/// not squares, get plain uniform random points.
 pub struct PixelSampler {
     rng: SmallRng,
+    film: Strata,
+    lights: Strata,
+    /// Light points per camera sample.
+    m: u32,
+    orders: [(u64, u64); STRATIFIED_DIMS],
+}
+
+/// A jittered grid of `n` cells in [0, 1)^2 (`side` x `side`; side 0 when `n` is not a square).
+#[derive(Clone, Copy)]
+struct Strata {
     n: u32,
     side: u32,
-    orders: [(u64, u64); STRATIFIED_DIMS],
+}
+
+impl Strata {
+    fn new(n: u32) -> Strata {
+        let side = (n as f64).sqrt().round() as u32;
+        let side = if side * side == n { side } else { 0 };
+        Strata { n, side }
+    }
+
+    /// A random affine order `k -> a k + c mod n` (a coprime with n).
+    fn order(&self, rng: &mut SmallRng) -> (u64, u64) {
+        let m = self.n.max(1) as u64;
+        let a = loop {
+            let a = rng.random_range(0..m) | 1;
+            if gcd(a, m) == 1 {
+                break a;
+            }
+        };
+        (a, rng.random_range(0..m))
+    }
+
+    /// The point jittered by `(jx, jy)` in cell `(a k + c) mod n`.
+    fn point(&self, (a, c): (u64, u64), k: u64, (jx, jy): (f32, f32)) -> (f32, f32) {
+        let cell = ((a * k + c) % self.n as u64) as u32;
+        let s = self.side as f32;
+        (
+            ((cell % self.side) as f32 + jx) / s,
+            ((cell / self.side) as f32 + jy) / s,
+        )
+    }
 }
 
 /// Dimension pairs that are stratified (film position, lens, wavelength and the first 5 lights).
@@ -60,62 +101,74 @@ fn gcd(mut a: u64, mut b: u64) -> u64 {
 }
 
 impl PixelSampler {
-    /// A sampler for the `n` samples of the pixel whose stream is `rng`.
-    pub fn new(mut rng: SmallRng, n: u32) -> Self {
-        let side = (n as f64).sqrt().round() as u32;
-        let side = if side * side == n { side } else { 0 };
-        let m = n.max(1) as u64;
+    /// A sampler for the `n` samples of the pixel whose stream is `rng`, one light point each.
+    pub fn new(rng: SmallRng, n: u32) -> Self {
+        PixelSampler::with_light_points(rng, n, 1)
+    }
+
+    /// A sampler for the `n` samples of the pixel whose stream is `rng`, where each sample
+    /// draws `m` points on each area light.
+    pub fn with_light_points(mut rng: SmallRng, n: u32, m: u32) -> Self {
+        let m = m.max(1);
+        let (film, lights) = (Strata::new(n), Strata::new(n.saturating_mul(m)));
         let orders = std::array::from_fn(|dim| {
-            if dim == 0 || side == 0 {
+            let strata = if dim >= FIRST_LIGHT_DIM { lights } else { film };
+            if dim == 0 || strata.side == 0 {
                 return (1, 0);
             }
-            let a = loop {
-                let a = rng.random_range(0..m) | 1;
-                if gcd(a, m) == 1 {
-                    break a;
-                }
-            };
-            (a, rng.random_range(0..m))
+            strata.order(&mut rng)
         });
         PixelSampler {
             rng,
-            n,
-            side,
+            film,
+            lights,
+            m,
             orders,
         }
     }
 
+    /// Light points each camera sample draws per area light.
+    pub fn light_points(&self) -> u32 {
+        self.m
+    }
+
     /// A point in [0, 1)^2 for sample `k` in dimension pair `dim` (0: film position, then
-    /// `LENS_DIM`, then the lights from `FIRST_LIGHT_DIM`).
+    /// `LENS_DIM`, then the lights from `FIRST_LIGHT_DIM`, their first point).
     #[inline]
     pub fn get_2d(&mut self, k: u32, dim: usize) -> (f32, f32) {
-        let (jx, jy): (f32, f32) = (self.rng.random(), self.rng.random());
-        if self.side == 0 || dim >= STRATIFIED_DIMS {
-            return (jx, jy);
+        if dim >= FIRST_LIGHT_DIM {
+            return self.get_light_2d(k, 0, dim);
         }
-        let (a, c) = self.orders[dim];
-        let cell = ((a * k as u64 + c) % self.n as u64) as u32;
-        let s = self.side as f32;
-        (
-            ((cell % self.side) as f32 + jx) / s,
-            ((cell / self.side) as f32 + jy) / s,
-        )
+        let jitter = (self.rng.random(), self.rng.random());
+        if self.film.side == 0 {
+            return jitter;
+        }
+        self.film.point(self.orders[dim], k as u64, jitter)
+    }
+
+    /// Point `j` (of `light_points()`) on a light for sample `k`, in dimension pair `dim`
+    /// (`FIRST_LIGHT_DIM` + the light's index).
+    #[inline]
+    pub fn get_light_2d(&mut self, k: u32, j: u32, dim: usize) -> (f32, f32) {
+        let jitter = (self.rng.random(), self.rng.random());
+        if self.lights.side == 0 || dim >= STRATIFIED_DIMS {
+            return jitter;
+        }
+        let index = k as u64 * self.m as u64 + j as u64;
+        self.lights.point(self.orders[dim], index, jitter)
     }
 
     /// The film cell sample `k` of dimension 0 is jittered in: its corner within the pixel and
     /// its side (the whole pixel when the count is not a square).
     #[inline]
     pub fn film_cell(&self, k: u32) -> (f32, f32, f32) {
-        if self.side == 0 {
+        let Strata { n, side } = self.film;
+        if side == 0 {
             return (0.0, 0.0, 1.0);
         }
-        let s = self.side as f32;
-        let cell = k % self.n;
-        (
-            (cell % self.side) as f32 / s,
-            (cell / self.side) as f32 / s,
-            1.0 / s,
-        )
+        let s = side as f32;
+        let cell = k % n;
+        ((cell % side) as f32 / s, (cell / side) as f32 / s, 1.0 / s)
     }
 
     /// The wavelength and time of camera sample `k` and the RGB weight of the wavelength:

@@ -1,5 +1,6 @@
 //! Stochastic sampling against geometry: antialiasing converges to a pixel's analytic coverage
-//! of a straight edge, and an area light's penumbra has the width similar triangles give.
+//! of a straight edge, an area light's penumbra has the width similar triangles give, and
+//! `render.light_samples` brings an area light's irradiance to its closed form at one spp.
 
 mod common;
 
@@ -153,7 +154,7 @@ radiance = [10.0, 10.0, 10.0]
         let mut rng = arvo::sampling::stream(1, 2);
         (0..4096)
             .map(|k| {
-                arvo::direct_light::irradiance(s, p, Vec3A::Y, Vec3A::Y, 0.0, |_| {
+                arvo::direct_light::irradiance(s, p, (Vec3A::Y, Vec3A::Y), 0.0, 1, |_, _| {
                     (
                         ((k / 64) as f32 + rng.random::<f32>()) / 64.0,
                         ((k % 64) as f32 + rng.random::<f32>()) / 64.0,
@@ -178,4 +179,78 @@ radiance = [10.0, 10.0, 10.0]
         (first_below(0.5)).abs() < 0.02,
         "the half-shadow sits under the edge"
     );
+}
+
+/// Irradiance (per unit radiance) at a point a height `h` below a corner of a parallel
+/// rectangle of sides `a` x `b`: pi x the form factor to it.
+fn corner_irradiance(a: f64, b: f64, h: f64) -> f64 {
+    let (x, y) = (a / h, b / h);
+    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+    0.5 * (x / sx * (y / sx).atan() + y / sy * (x / sy).atan())
+}
+
+#[test]
+fn light_samples_bring_an_area_lights_irradiance_to_its_closed_form_at_one_spp() {
+    // A 4 m square light (radiance 1) 2 m above a white floor; the camera sees a 7 cm patch
+    // under its centre, where E varies by under 1e-3. At 1 spp, render.light_samples shadow
+    // rays per pixel, stratified over the light, give each pixel the closed-form irradiance
+    // (four corner rectangles) to within their noise; one ray per pixel leaves tens of percent
+    // (the light's corners send a tenth of what its centre does).
+    let text = |samples: u32| {
+        format!(
+            r#"
+[render]
+width = 8
+height = 8
+spp = 1
+light_samples = {samples}
+seed = 5
+[camera]
+position = [0.0, 1.0, 0.0]
+look_at = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov = 4.0
+[materials.white]
+type = "diffuse"
+albedo = [1.0, 1.0, 1.0]
+[[shapes]]
+type = "quad"
+material = "white"
+origin = [-4.0, 0.0, 4.0]
+edge_u = [8.0, 0.0, 0.0]
+edge_v = [0.0, 0.0, -8.0]
+[[lights]]
+type = "quad"
+origin = [-2.0, 2.0, -2.0]
+edge_u = [4.0, 0.0, 0.0]
+edge_v = [0.0, 0.0, 4.0]
+radiance = [1.0, 1.0, 1.0]
+"#
+        )
+    };
+    let want = 4.0 * corner_irradiance(2.0, 2.0, 2.0);
+    let rms = |samples: u32| {
+        let img = render(&scene(&text(samples)));
+        let e: Vec<f64> = img
+            .pixels
+            .iter()
+            .map(|p| p.x as f64 * std::f64::consts::PI)
+            .collect();
+        let n = e.len() as f64;
+        let mean = e.iter().sum::<f64>() / n;
+        let rms = (e.iter().map(|v| (v / want - 1.0).powi(2)).sum::<f64>() / n).sqrt();
+        (mean / want - 1.0, rms)
+    };
+    let (bias_many, rms_many) = rms(1024);
+    let (bias_one, rms_one) = rms(1);
+    // 1024 stratified rays: relative noise ~1e-3 per pixel, the mean over 64 pixels tighter
+    assert!(
+        rms_many < 5e-3 && bias_many.abs() < 2e-3,
+        "1024 rays: rms {rms_many:.2e}, mean off by {bias_many:.2e}"
+    );
+    assert!(
+        rms_one > 0.05,
+        "one ray: rms {rms_one:.3} should show the noise"
+    );
+    assert!(bias_one.abs() < 0.1, "one ray: mean off by {bias_one:.3}");
 }

@@ -34,7 +34,9 @@ fn direct_light_from_a_spot_falls_off_linearly_in_angle() {
     for k in 0..=200 {
         let x = 0.9 * k as f32 / 200.0;
         let p = Vec3A::new(x, 0.0, 0.3 * x);
-        let e = arvo::direct_light::irradiance(&s, p, Vec3A::Y, Vec3A::Y, 0.0, |_| (0.5, 0.5)).x;
+        let e =
+            arvo::direct_light::irradiance(&s, p, (Vec3A::Y, Vec3A::Y), 0.0, 1, |_, _| (0.5, 0.5))
+                .x;
         let w = want(p.x, p.z);
         assert!((e - w).abs() <= 1e-4 * w + 1e-6, "at {p}: {e} vs {w}");
     }

@@ -73,6 +73,12 @@ impl Light {
         ((cutoff - cos.clamp(-1.0, 1.0).acos()) / (cutoff - beam)).clamp(0.0, 1.0)
     }
 
+    /// Whether the light has a surface (its shadow rays sample points on it: soft shadows).
+    #[inline]
+    pub fn is_area(&self) -> bool {
+        matches!(self, Light::Sphere { .. } | Light::Quad { .. })
+    }
+
     /// Radiance an area light's surface sends along `d` toward the viewer (`front`: the ray hit
     /// the outside); point-like lights have no surface.
     #[inline]

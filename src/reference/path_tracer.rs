@@ -59,7 +59,7 @@ fn radiance(scene: &Scene, mut ray: Ray, sampler: &mut PixelSampler, smp: PathSa
                 break;
             }
             Material::Diffuse { albedo } => {
-                let e = direct_light::irradiance(scene, sh.p, ng, ns, smp.time, |_| {
+                let e = direct_light::irradiance(scene, sh.p, (ng, ns), smp.time, 1, |_, _| {
                     (sampler.get_1d(), sampler.get_1d())
                 });
                 l += beta * albedo * FRAC_1_PI * e;

@@ -15,6 +15,8 @@ pub struct Overrides {
     pub height: Option<u32>,
     /// Samples per pixel.
     pub spp: Option<u32>,
+    /// Shadow rays per area light and pixel, at least.
+    pub light_samples: Option<u32>,
     /// Seed of both passes.
     pub seed: Option<u64>,
     /// PNG exposure (stops).
@@ -51,6 +53,7 @@ impl Overrides {
             (None, None) => {}
         }
         s.spp = self.spp.unwrap_or(s.spp);
+        s.light_samples = self.light_samples.unwrap_or(s.light_samples);
         s.seed = self.seed.unwrap_or(s.seed);
         s.exposure = self.exposure.unwrap_or(s.exposure);
         scene.light.photons = self.photons.unwrap_or(scene.light.photons);

@@ -11,6 +11,9 @@ pub struct RenderSettings {
     pub height: u32,
     /// Samples per pixel.
     pub spp: u32,
+    /// Shadow rays per area light and pixel, at least: each camera sample casts
+    /// `light_samples_per_sample()` of them.
+    pub light_samples: u32,
     /// Maximum specular bounces along a camera path.
     pub max_depth: u32,
     /// Adaptive recursion cut-off on a branch's weight.
@@ -32,10 +35,19 @@ pub const MAX_EXPOSURE: f32 = 64.0;
 /// Most camera samples (pixels x spp) of one image: about a day on two cores.
 pub const MAX_SAMPLES: u64 = 1 << 36;
 
+/// Largest accepted `render.light_samples`.
+pub const MAX_LIGHT_SAMPLES: u32 = 4096;
+
 /// Largest accepted recursion depth.
 pub const MAX_DEPTH: u32 = 256;
 
 impl RenderSettings {
+    /// Shadow rays per area light that each camera sample casts: enough that a pixel gets
+    /// `light_samples` of them.
+    pub fn light_samples_per_sample(&self) -> u32 {
+        self.light_samples.div_ceil(self.spp.max(1))
+    }
+
     /// Says what is out of range, as `field: expected ...`.
     pub fn validate(&self) -> Result<(), String> {
         for (name, v) in [("width", self.width), ("height", self.height)] {
@@ -55,6 +67,12 @@ impl RenderSettings {
             return Err(format!(
                 "render.spp: expected 1 to {MAX_SPP} samples per pixel, got {}",
                 self.spp
+            ));
+        }
+        if !(1..=MAX_LIGHT_SAMPLES).contains(&self.light_samples) {
+            return Err(format!(
+                "render.light_samples: expected 1 to {MAX_LIGHT_SAMPLES} shadow rays per pixel, got {}",
+                self.light_samples
             ));
         }
         if self.max_depth > MAX_DEPTH {
@@ -79,6 +97,12 @@ impl RenderSettings {
         if samples > MAX_SAMPLES {
             return Err(format!(
                 "render.width x render.height x render.spp: expected at most {MAX_SAMPLES} camera samples, got {samples}"
+            ));
+        }
+        let shadow = samples * self.light_samples_per_sample() as u64;
+        if shadow > MAX_SAMPLES {
+            return Err(format!(
+                "render.width x render.height x render.light_samples: expected at most {MAX_SAMPLES} shadow rays per area light, got {shadow}"
             ));
         }
         Ok(())

@@ -107,6 +107,10 @@ pub struct RenderArgs {
     /// Samples per pixel (overrides render.spp).
     #[arg(long)]
     pub spp: Option<u32>,
+    /// Shadow rays per area light and pixel, at least (overrides render.light_samples, default
+    /// 16): each camera sample casts ceil(N / spp), so soft shadows stay smooth at low spp.
+    #[arg(long, value_name = "N")]
+    pub light_samples: Option<u32>,
     /// Image width in pixels (overrides render.width; alone, keeps the scene's aspect ratio).
     #[arg(long)]
     pub width: Option<u32>,

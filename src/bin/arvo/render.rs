@@ -15,6 +15,7 @@ fn overrides(args: &RenderArgs) -> Overrides {
         width: args.width,
         height: args.height,
         spp: args.spp,
+        light_samples: args.light_samples,
         seed: args.seed,
         exposure: args.exposure,
         photons: args.photons,

@@ -298,6 +298,7 @@ fn render_settings(r: &RenderFile) -> Checked<RenderSettings> {
         width: r.width,
         height: r.height,
         spp: r.spp,
+        light_samples: r.light_samples,
         max_depth: r.max_depth,
         threshold: r.threshold,
         seed: r.seed,

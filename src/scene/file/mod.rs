@@ -70,6 +70,8 @@ pub struct RenderFile {
     pub height: u32,
     /// Samples per pixel.
     pub spp: u32,
+    /// Shadow rays per area light and pixel, at least (a sample casts ceil(light_samples / spp)).
+    pub light_samples: u32,
     /// Maximum number of specular bounces along a camera path.
     pub max_depth: u32,
     /// Adaptive cut-off: a branch stops when its weight on the pixel falls below this.
@@ -86,6 +88,7 @@ impl Default for RenderFile {
             width: 640,
             height: 480,
             spp: 16,
+            light_samples: 16,
             max_depth: 12,
             threshold: 1e-3,
             seed: 0,
