@@ -24,15 +24,12 @@ pub fn irradiance(
     let seen = |wi: Vec3A, dist: f32| visible(scene, origin, wi, dist, time);
     let mut e = Vec3A::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
-        if !light.is_area() || points <= 1 {
-            e += light.irradiance_at(p, toward, seen, || sample(i, 0));
-            continue;
-        }
+        let n = if light.is_area() { points.max(1) } else { 1 };
         let mut sum = Vec3A::ZERO;
-        for j in 0..points {
+        for j in 0..n {
             sum += light.irradiance_at(p, toward, seen, || sample(i, j));
         }
-        e += sum / points as f32;
+        e += sum / n as f32;
     }
     e
 }
