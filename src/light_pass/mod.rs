@@ -18,7 +18,7 @@ mod tracer;
 pub use adaptive::pilot_photons;
 pub use ledger::{Ledger, Watts};
 
-use crate::lightmap::Lighting;
+use crate::lightmap::{Layout, Lighting};
 use crate::scene::Scene;
 use emission::Emission;
 use std::sync::Arc;
@@ -65,19 +65,7 @@ pub fn run(
     if let Some(a) = &scene.light.adaptive {
         return adaptive::run_adaptive(scene, opts, a, batch_done);
     }
-    let emission = Emission::new(scene, true);
-    let tracer = PhotonTracer {
-        scene,
-        emission: &emission,
-        layout: &scene.layout,
-        indirect: false,
-    };
-    let texels = Texels::new(scene.layout.texels());
-    let batches = shard_batches(opts.photons, opts.shard);
-    let ledger = tracer.shoot_into(&texels, opts, batches.clone(), batch_done);
-    let lightmap = texels.into_lightmap(scene.hash, emission.quantum, opts, batches);
-    let layout = Arc::clone(&scene.layout);
-    Ok((Lighting { layout, lightmap }, ledger))
+    Ok(shoot_fixed(scene, &scene.layout, false, opts, batch_done))
 }
 
 /// Mixed into the seed for the indirect photons' streams, apart from the caustic ones'.
@@ -94,24 +82,37 @@ pub fn run_indirect(
     batch_done: &(dyn Fn() + Sync),
 ) -> Option<(Lighting, Ledger)> {
     let layout = scene.indirect_layout.as_ref()?;
-    let emission = Emission::new(scene, false);
-    let tracer = PhotonTracer {
-        scene,
-        emission: &emission,
-        layout,
-        indirect: true,
-    };
     let opts = LightPassOptions {
         seed: opts.seed ^ INDIRECT_SALT,
         ..*opts
     };
+    let (mut lighting, ledger) = shoot_fixed(scene, layout, true, &opts, batch_done);
+    lighting.lightmap.indirect = true;
+    Some((lighting, ledger))
+}
+
+/// `opts`'s photons into `layout`'s fixed texels: caustic photons aimed at the specular
+/// objects, or (`indirect`) photons wherever the lights emit, stored after a diffuse bounce.
+fn shoot_fixed(
+    scene: &Scene,
+    layout: &Arc<Layout>,
+    indirect: bool,
+    opts: &LightPassOptions,
+    batch_done: &(dyn Fn() + Sync),
+) -> (Lighting, Ledger) {
+    let emission = Emission::new(scene, !indirect);
+    let tracer = PhotonTracer {
+        scene,
+        emission: &emission,
+        layout,
+        indirect,
+    };
     let texels = Texels::new(layout.texels());
     let batches = shard_batches(opts.photons, opts.shard);
-    let ledger = tracer.shoot_into(&texels, &opts, batches.clone(), batch_done);
-    let mut lightmap = texels.into_lightmap(scene.hash, emission.quantum, &opts, batches);
-    lightmap.indirect = true;
+    let ledger = tracer.shoot_into(&texels, opts, batches.clone(), batch_done);
+    let lightmap = texels.into_lightmap(scene.hash, emission.quantum, opts, batches);
     let layout = Arc::clone(layout);
-    Some((Lighting { layout, lightmap }, ledger))
+    (Lighting { layout, lightmap }, ledger)
 }
 
 /// Batches the light pass of `scene` traces for shard `shard` (the pilot's included).
