@@ -211,7 +211,6 @@ impl EyePass<'_> {
         else {
             return smooth(u, v);
         };
-        let own = || e[layout.texel(patch, local, u, v)];
         let (s, accel) = (&self.scene.settings, &self.scene.accel);
         let rays = self.scene.camera.film_rays(s.width, s.height, st.lens);
         let cell = footprint::Cell {
@@ -219,7 +218,7 @@ impl EyePass<'_> {
             y: st.y,
             side: st.side,
         };
-        footprint::mean(layout, e, &chart, rays, cell, own, |o, d, dist| {
+        footprint::mean(layout, e, &chart, rays, cell, |o, d, dist| {
             if chart.exact {
                 // the point is on the primitive: seen unless something nearer hides it
                 !accel.occluded(&Ray::new(o, d, 0.0, dist * (1.0 - 1e-4)), time)
@@ -233,7 +232,6 @@ impl EyePass<'_> {
                     })
             }
         })
-        .unwrap_or_else(|| smooth(u, v))
     }
 }
 

@@ -203,27 +203,36 @@ pub struct Cell {
     pub side: f32,
 }
 
+/// How much coarser than a film cell's footprint a texel may be and still be read at the
+/// cell's sub-cell centres: coarser ones vary little across the cell, and one lookup serves.
+pub const MIDPOINT_LIMIT: f64 = 16.0;
+
 /// The film-space mean over `cell` of what a sample there reads of `field` on `chart`'s
-/// patch, seen with `rays`, or None where the sample's own smooth lookup should stand.
+/// patch (the sample's own hit: `chart.uv`), seen with `rays`.
 ///
 /// Where the texels are finer than the cell, each of the cell's `VISIBILITY_SIDE`^2
 /// sub-cells adds the piecewise-constant texels its part on the patch covers, weighted by
 /// their exact film areas, when `seen` (the ray origin, unit direction and distance to the
-/// plane at a point of that part) says the patch is visible there; `own()` (the sample's own
-/// texel) stands in for the rest: parts off the patch and hidden ones. As a sample lands on
-/// the patch with probability (its visible film area / the cell's) and `own` is then the
+/// plane at a point of that part) says the patch is visible there; the sample's own texel
+/// stands in for the rest: parts off the patch and hidden ones. As a sample lands on the
+/// patch with probability (its visible film area / the cell's) and its texel is then the
 /// texels' mean over that area, the expectation stays the box filter over the cell.
-/// Where they are coarser, None.
+/// Where they are coarser (up to `MIDPOINT_LIMIT` times the footprint), the smooth
+/// (bilinear) field is read at each sub-cell's centre (the midpoint rule), with the sample's
+/// own smooth lookup standing in the same way; coarser still, the sample's own lookup alone.
 pub fn mean(
     layout: &Layout,
     field: &[Vec3A],
     chart: &Chart,
     rays: FilmRays,
     cell: Cell,
-    own: impl FnOnce() -> Vec3A,
     mut seen: impl FnMut(Vec3A, Vec3A, f32) -> bool,
-) -> Option<Vec3A> {
-    let proj = Projection::new(chart, rays)?;
+) -> Vec3A {
+    let (u, v) = chart.uv;
+    let smooth = |u: f32, v: f32| layout.filtered(field, chart.patch, chart.local, u, v);
+    let Some(proj) = Projection::new(chart, rays) else {
+        return smooth(u, v);
+    };
     let side = cell.side as f64;
     let (x0, y0) = (cell.x as f64, cell.y as f64);
     let whole = proj.rect(x0, y0, side, side);
@@ -236,8 +245,9 @@ pub fn mean(
             .iter()
             .all(|k| k[0] * p[2] + k[1] * p[3] + k[2] * p[4] > 0.0)
     };
-    if !finer_than_cell(layout, chart, &whole) {
-        return None;
+    let coarseness = texels_per_cell(layout, chart, &whole);
+    if coarseness >= MIDPOINT_LIMIT {
+        return smooth(u, v);
     }
     // the sub-cells' corners, row by row
     let sub = side / VISIBILITY_SIDE as f64;
@@ -258,6 +268,19 @@ pub fn mean(
     let (mut sum, mut own_area) = (DVec3::ZERO, 0.0);
     for i in 0..SUB_CELLS {
         let c = (i / VISIBILITY_SIDE as usize) * GRID + i % VISIBILITY_SIDE as usize;
+        if coarseness >= 1.0 {
+            // the midpoint rule: the sub-cell's centre, where it is on the patch and seen
+            let (cx, cy) = (corners[c][0] + 0.5 * sub, corners[c][1] + 0.5 * sub);
+            let p = proj.vertex(cx, cy);
+            let (o, d, dist) = proj.sight(cx, cy);
+            if on_domain(&p) && seen(o, d, dist) {
+                let (pu, pv) = ((p[2] / p[4]) as f32, (p[3] / p[4]) as f32);
+                sum += sub_area * smooth(pu, pv).as_dvec3();
+            } else {
+                own_area += sub_area;
+            }
+            continue;
+        }
         let square = quad([c, c + 1, c + GRID + 1, c + GRID]);
         let on = if inside {
             square
@@ -278,22 +301,23 @@ pub fn mean(
         sum += integrate(layout, field, chart, &on);
         own_area += (sub_area - covered).max(0.0);
     }
-    let own = if own_area > 0.0 {
-        own().as_dvec3()
-    } else {
+    let own = if own_area <= 0.0 {
         DVec3::ZERO
+    } else if coarseness >= 1.0 {
+        smooth(u, v).as_dvec3()
+    } else {
+        field[layout.texel(chart.patch, chart.local, u, v)].as_dvec3()
     };
-    Some(((sum + own_area * own) / (side * side)).as_vec3a())
+    ((sum + own_area * own) / (side * side)).as_vec3a()
 }
 
-/// Whether the texel under the centre of film cell `whole` is smaller than the cell's
-/// footprint (both in (u, v) area), or the cell reaches the plane's horizon. Where it is not,
-/// the sample's own (bilinear) lookup is smoother than the piecewise-constant texels' mean.
-/// The choice is made per cell, not per sample, so it keeps the expectation over the pixel.
-fn finer_than_cell(layout: &Layout, chart: &Chart, whole: &Polygon) -> bool {
+/// The (u, v) area of the texel under the centre of film cell `whole` over the cell's
+/// footprint; 0 where the cell reaches the plane's horizon. The choice of rule it drives is
+/// made per cell, not per sample, so it keeps the expectation over the pixel.
+fn texels_per_cell(layout: &Layout, chart: &Chart, whole: &Polygon) -> f64 {
     let corners = &whole.v[..whole.n];
     if corners.iter().any(|p| p[4] <= 0.0) {
-        return true;
+        return 0.0;
     }
     let uv = |p: &[f64; 5]| (p[2] / p[4], p[3] / p[4]);
     let mut twice = 0.0;
@@ -307,7 +331,7 @@ fn finer_than_cell(layout: &Layout, chart: &Chart, whole: &Polygon) -> bool {
     let texel = layout.texel(chart.patch, chart.local, cu, cv);
     // world area -> (u, v) area on the chart's plane
     let per_area = chart.du.cross(chart.dv).dot(chart.normal).abs() as f64;
-    0.5 * twice.abs() > layout.areas[texel] as f64 * per_area
+    layout.areas[texel] as f64 * per_area / (0.5 * twice.abs())
 }
 
 /// Sum over the texels of `chart`'s patch under `poly` of film area x value.

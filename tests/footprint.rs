@@ -2,7 +2,8 @@
 //! is the film-space box filter of the texels over its film cell. Proven against answers
 //! computed independently (texel-by-texel overlap areas in world space for head-on views, a
 //! scanline integral over the film for tilted and grazing ones), on quads, planes, mesh
-//! triangles and adaptive leaves; hidden parts and surface edges keep the box filter.
+//! triangles and adaptive leaves; texels coarser than a cell are read by the midpoint rule;
+//! hidden parts and surface edges keep the box filter.
 
 mod common;
 
@@ -197,6 +198,47 @@ fn a_bright_texel_smaller_than_a_pixel_adds_exactly_its_flux_share() {
                 "{spp} spp, pixel {i}: {g}, want {want}"
             );
         }
+    }
+}
+
+#[test]
+fn texels_coarser_than_a_cell_are_read_by_the_midpoint_rule() {
+    // 40 mm texels under 24.7 mm pixels (2.6 pixel footprints a texel at 1 spp, 10.5 cell
+    // footprints at 4): the smooth (bilinear) field is read at the centre of each quarter
+    // of the cell. A field linear in x (10 + 100 x W/m^2 at texel centres) is linear
+    // between them, so the quarters' mean is exactly its value at the pixel's centre; a
+    // point lookup at the jittered sample would be off by up to 1.2 W/m^2 (100 W/m^3 times
+    // half a 24.7 mm pixel). The view spans |x| < 0.4 m, inside the outer half-texels where
+    // the bilinear filter clamps.
+    for spp in [1, 4] {
+        let s = scene(
+            &quad_scene_text(-0.5, 5, spp, "").replace("texel_size = 0.002", "texel_size = 0.04"),
+        );
+        let patch = &s.layout.patches[0];
+        let Mapping::Grid { w, .. } = patch.mapping else {
+            panic!("the quad should have a texel grid");
+        };
+        assert_eq!(w, 25, "40 mm texels on the 1 m quad");
+        let mut field = vec![Vec3A::ZERO; s.layout.areas.len()];
+        for (j, e) in field[patch.first..patch.first + patch.texels()]
+            .iter_mut()
+            .enumerate()
+        {
+            let x = -0.5 + ((j % 25) as f32 + 0.5) * 0.04;
+            *e = Vec3A::splat(10.0 + 100.0 * x);
+        }
+        let got = shown(&s, &Irradiance::new(s.layout.clone(), field));
+        let (half, pw) = (half_view(), 2.0 * half_view() / 32.0);
+        let want: Vec<f64> = (0..32 * 32)
+            .map(|i| 10.0 + 100.0 * (-half + ((i % 32) as f64 + 0.5) * pw))
+            .collect();
+        let (d, at) = worst(&got, &want);
+        assert!(
+            d < 1e-4,
+            "{spp} spp: pixel {at} shows {}, the field at its centre is {}",
+            got[at],
+            want[at]
+        );
     }
 }
 

@@ -236,10 +236,17 @@ fn forward_only_error_on_caustic_pixels_does_not_fall_while_two_pass_converges()
         errors[3] > 0.8 * errors[0],
         "forward-only does not converge: {errors:?}"
     );
-    // two-pass with 2M photons: its relMSE there (0.25 measured: the truth's photon noise on
-    // these few bright pixels and the lightmap's blur of the sharp focus) stays well below
-    // forward-only's (0.96: the caustic missing); a missing lightmap gives forward-only's
-    let tp = compare(&two_pass(&s, 2_000_000, 11), &truth, Some(&caustic)).relmse;
+    // two-pass with 2M photons on adaptive texels: its relMSE there (0.16 measured at 16 spp,
+    // 0.22 at 1024: the truth's photon noise on these dim pixels and the lightmap's blur of
+    // the sharp focus) stays well below forward-only's (0.96: the caustic missing); a missing
+    // lightmap gives forward-only's. Fixed 2 cm texels would spread the focus, hidden behind
+    // the ball, over a texel that shows beside its silhouette: relMSE 77 once the eye pass
+    // integrates every pixel (1024 spp), whatever the footprint rule.
+    let adaptive = scene(&BALL.replace(
+        "[lightmap]\n",
+        "[lightmap]\nindirect = false\nadaptive = true\n",
+    ));
+    let tp = compare(&two_pass(&adaptive, 2_000_000, 11), &truth, Some(&caustic)).relmse;
     assert!(
         tp < 0.5 * errors[3],
         "two-pass {tp} vs forward-only {errors:?}"
