@@ -424,6 +424,45 @@ impl Accel {
         })
     }
 
+    /// How the unit shading normal at static hit `sh` (as stored: outward or by the mesh's
+    /// normals) changes as the point moves by `dp` within the surface, to first order; None
+    /// for moving objects and distance fields (not covered).
+    pub fn normal_change(&self, sh: &SurfaceHit, dp: Vec3A) -> Option<Vec3A> {
+        if sh.mover != STATIC {
+            return None;
+        }
+        let without = |v: Vec3A, n: Vec3A| v - v.dot(n) * n;
+        match self.shape(sh) {
+            Shape::Quad(_) | Shape::Plane(_) | Shape::Box(_) => Some(Vec3A::ZERO),
+            Shape::Sphere(s) => Some(without(dp, sh.ns) / s.radius),
+            Shape::Cylinder(c) => Some(without(dp, c.axis) / c.radius),
+            Shape::Sdf(_) => None,
+            Shape::Triangle(t) => {
+                let Some(n) = self.normals.get(sh.info.normals as usize) else {
+                    return Some(Vec3A::ZERO);
+                };
+                // the interpolated normal m = b0 n0 + b1 n1 + b2 n2 and its change with (b1, b2)
+                let (e1, e2) = (t.v1 - t.v0, t.v2 - t.v0);
+                let (d00, d01, d11) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+                let inv = 1.0 / (d00 * d11 - d01 * d01);
+                let bary = |v: Vec3A| {
+                    let (a, b) = (v.dot(e1), v.dot(e2));
+                    ((d11 * a - d01 * b) * inv, (d00 * b - d01 * a) * inv)
+                };
+                let (b1, b2) = bary(sh.p - t.v0);
+                let m = (1.0 - b1 - b2) * n[0] + b1 * n[1] + b2 * n[2];
+                let (db1, db2) = bary(dp);
+                let dm = db1 * (n[1] - n[0]) + db2 * (n[2] - n[0]);
+                let len = m.length();
+                Some(if len > 0.0 {
+                    without(dm, sh.ns) / len
+                } else {
+                    Vec3A::ZERO
+                })
+            }
+        }
+    }
+
     /// Position and normals at `hit` of `ray`.
     pub fn surface(&self, ray: &Ray, hit: &Hit) -> SurfaceHit {
         if hit.mover == STATIC {

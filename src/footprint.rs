@@ -126,26 +126,70 @@ impl Polygon {
     }
 }
 
-/// The chart seen through the camera: film point -> homogeneous (U, V, W), affine.
-struct Projection {
-    rays: FilmRays,
-    normal: DVec3,
-    du: DVec3,
-    dv: DVec3,
-    /// (p0 - o) . n: the plane's offset from the camera along its normal.
-    offset: f64,
-    /// u and v at the camera's foot on the plane: u0 + du . (o - p0).
-    u_at_origin: f64,
-    v_at_origin: f64,
+/// How a film cell's points reach the chart: straight from the camera, or after mirrors and
+/// glass, known to first order from the ray's differentials.
+#[derive(Clone, Copy, Debug)]
+pub enum Sight {
+    /// Camera rays for one lens point.
+    Camera(FilmRays),
+    /// The hit of the ray through film point `at` moves by `dp[0]` per pixel in x and `dp[1]`
+    /// in y (`ray_differential::Differential` at the hit).
+    Chain {
+        /// The sample's film point.
+        at: (f32, f32),
+        /// d hit / d x, d hit / d y (m per pixel).
+        dp: [Vec3A; 2],
+    },
+}
+
+/// The chart seen through `Sight`: film point -> homogeneous (U, V, W), affine.
+enum Projection {
+    Camera {
+        rays: FilmRays,
+        normal: DVec3,
+        du: DVec3,
+        dv: DVec3,
+        /// (p0 - o) . n: the plane's offset from the camera along its normal.
+        offset: f64,
+        /// u and v at the camera's foot on the plane: u0 + du . (o - p0).
+        u_at_origin: f64,
+        v_at_origin: f64,
+    },
+    /// (u, v) = uv + j (x - at.0, y - at.1), W = 1; `area`: plane area per film area.
+    Affine {
+        at: (f64, f64),
+        uv: (f64, f64),
+        j: [[f64; 2]; 2],
+        area: f64,
+    },
 }
 
 impl Projection {
-    fn new(chart: &Chart, rays: FilmRays) -> Option<Projection> {
+    fn new(chart: &Chart, sight: Sight) -> Option<Projection> {
         let (p0, normal) = (chart.origin.as_dvec3(), chart.normal.as_dvec3());
         let (du, dv) = (chart.du.as_dvec3(), chart.dv.as_dvec3());
+        let rays = match sight {
+            Sight::Camera(rays) => rays,
+            Sight::Chain { at, dp } => {
+                // a grazing hit on the way leaves no usable first-order footprint
+                if !dp.iter().all(|d| d.is_finite()) {
+                    return None;
+                }
+                let dp = dp.map(|d| d.as_dvec3());
+                return Some(Projection::Affine {
+                    at: (at.0 as f64, at.1 as f64),
+                    uv: (chart.uv.0 as f64, chart.uv.1 as f64),
+                    j: [
+                        [du.dot(dp[0]), du.dot(dp[1])],
+                        [dv.dot(dp[0]), dv.dot(dp[1])],
+                    ],
+                    area: dp[0].cross(dp[1]).length(),
+                });
+            }
+        };
         let offset = (p0 - rays.origin).dot(normal);
         // a camera in the plane sees it edge-on: no area
-        (offset.abs() > 1e-9).then(|| Projection {
+        (offset.abs() > 1e-9).then(|| Projection::Camera {
             rays,
             normal,
             du,
@@ -158,16 +202,70 @@ impl Projection {
 
     /// (x, y, U, V, W) at film point (x, y).
     fn vertex(&self, x: f64, y: f64) -> [f64; 5] {
-        let d = self.rays.at(x, y);
-        let w = d.dot(self.normal) / self.offset;
-        // u = u_at_origin + t du . d with t = 1 / W
-        [
-            x,
-            y,
-            self.u_at_origin * w + self.du.dot(d),
-            self.v_at_origin * w + self.dv.dot(d),
-            w,
-        ]
+        match self {
+            Projection::Camera {
+                rays,
+                normal,
+                du,
+                dv,
+                offset,
+                u_at_origin,
+                v_at_origin,
+            } => {
+                let d = rays.at(x, y);
+                let w = d.dot(*normal) / offset;
+                // u = u_at_origin + t du . d with t = 1 / W
+                [
+                    x,
+                    y,
+                    u_at_origin * w + du.dot(d),
+                    v_at_origin * w + dv.dot(d),
+                    w,
+                ]
+            }
+            Projection::Affine { at, uv, j, .. } => {
+                let (dx, dy) = (x - at.0, y - at.1);
+                [
+                    x,
+                    y,
+                    uv.0 + j[0][0] * dx + j[0][1] * dy,
+                    uv.1 + j[1][0] * dx + j[1][1] * dy,
+                    1.0,
+                ]
+            }
+        }
+    }
+
+    /// The world area of the texel under film point (cx, cy) over the plane area of a film
+    /// cell of side `side` there (the projection's Jacobian at that point); 0 where the point
+    /// is beyond the plane's horizon.
+    fn texels_per_cell(
+        &self,
+        layout: &Layout,
+        chart: &Chart,
+        (cx, cy): (f64, f64),
+        side: f64,
+    ) -> f64 {
+        let c = self.vertex(cx, cy);
+        if c[4] <= 0.0 {
+            return 0.0;
+        }
+        let per_film = match self {
+            Projection::Camera {
+                rays,
+                normal,
+                offset,
+                ..
+            } => {
+                // X = o + offset d / (d . n): |dX/dx x dX/dy| = offset^2 |(dx x dy) . d| / |d . n|^3
+                let d = rays.at(cx, cy);
+                offset * offset * rays.dx.cross(rays.dy).dot(d).abs() / d.dot(*normal).abs().powi(3)
+            }
+            Projection::Affine { area, .. } => *area,
+        };
+        let (u, v) = ((c[2] / c[4]).clamp(0.0, 1.0), (c[3] / c[4]).clamp(0.0, 1.0));
+        let texel = layout.texel(chart.patch, chart.local, u as f32, v as f32);
+        layout.areas[texel] as f64 / (per_film * side * side)
     }
 
     /// The axis-aligned film rectangle at (x, y), `w` x `h` pixels.
@@ -179,16 +277,26 @@ impl Projection {
         p
     }
 
-    /// The ray origin, unit direction and distance to the plane at film point (x, y).
-    fn sight(&self, x: f64, y: f64) -> (Vec3A, Vec3A, f32) {
-        let d = self.rays.at(x, y);
-        let t = self.offset / d.dot(self.normal);
+    /// The ray origin, unit direction and distance to the plane at film point (x, y), for
+    /// camera rays; None after a chain (its visibility is not tested).
+    fn sight(&self, x: f64, y: f64) -> Option<(Vec3A, Vec3A, f32)> {
+        let Projection::Camera {
+            rays,
+            normal,
+            offset,
+            ..
+        } = self
+        else {
+            return None;
+        };
+        let d = rays.at(x, y);
+        let t = offset / d.dot(*normal);
         let len = d.length();
-        (
-            self.rays.origin.as_vec3a(),
+        Some((
+            rays.origin.as_vec3a(),
             (d / len).as_vec3a(),
             (t * len) as f32,
-        )
+        ))
     }
 }
 
@@ -207,8 +315,13 @@ pub struct Cell {
 /// cell's sub-cell centres: coarser ones vary little across the cell, and one lookup serves.
 pub const MIDPOINT_LIMIT: f64 = 16.0;
 
+/// After a chain of mirrors or glass, footprints covering more than 1 / this many texels
+/// fall back to the lookup at the hit: the first-order footprint is poor there (near a
+/// lens's rim or a fold) and would cost a scan of that many texels.
+pub const CHAIN_LIMIT: f64 = 1.0 / 256.0;
+
 /// The film-space mean over `cell` of what a sample there reads of `field` on `chart`'s
-/// patch (the sample's own hit: `chart.uv`), seen with `rays`.
+/// patch (the sample's own hit: `chart.uv`), seen through `sight`.
 ///
 /// Where the texels are finer than the cell, each of the cell's `VISIBILITY_SIDE`^2
 /// sub-cells adds the piecewise-constant texels its part on the patch covers, weighted by
@@ -220,118 +333,162 @@ pub const MIDPOINT_LIMIT: f64 = 16.0;
 /// Where they are coarser (up to `MIDPOINT_LIMIT` times the footprint), the smooth
 /// (bilinear) field is read at each sub-cell's centre (the midpoint rule), with the sample's
 /// own smooth lookup standing in the same way; coarser still, the sample's own lookup alone.
+/// After a chain (`Sight::Chain`) the footprint is first order and its visibility is not
+/// tested (every part counts as seen).
 pub fn mean(
     layout: &Layout,
     field: &[Vec3A],
     chart: &Chart,
-    rays: FilmRays,
+    sight: Sight,
     cell: Cell,
     mut seen: impl FnMut(Vec3A, Vec3A, f32) -> bool,
 ) -> Vec3A {
     let (u, v) = chart.uv;
     let smooth = |u: f32, v: f32| layout.filtered(field, chart.patch, chart.local, u, v);
-    let Some(proj) = Projection::new(chart, rays) else {
+    let Some(proj) = Projection::new(chart, sight) else {
         return smooth(u, v);
     };
     let side = cell.side as f64;
     let (x0, y0) = (cell.x as f64, cell.y as f64);
-    let whole = proj.rect(x0, y0, side, side);
-    let domain = match chart.domain {
-        Domain::Square => &SQUARE[..],
-        Domain::Triangle => &TRIANGLE[..],
-    };
-    let on_domain = |p: &[f64; 5]| {
-        domain
-            .iter()
-            .all(|k| k[0] * p[2] + k[1] * p[3] + k[2] * p[4] > 0.0)
-    };
-    let coarseness = texels_per_cell(layout, chart, &whole);
-    if coarseness >= MIDPOINT_LIMIT {
+    let centre = (x0 + 0.5 * side, y0 + 0.5 * side);
+    // the rule is chosen per cell, not per sample, so it keeps the expectation over the pixel
+    let coarseness = proj.texels_per_cell(layout, chart, centre, side);
+    let chained = matches!(sight, Sight::Chain { .. });
+    if coarseness.is_nan() || coarseness >= MIDPOINT_LIMIT || (chained && coarseness < CHAIN_LIMIT)
+    {
         return smooth(u, v);
     }
+    let whole = proj.rect(x0, y0, side, side);
     // the sub-cells' corners, row by row
     let sub = side / VISIBILITY_SIDE as f64;
     let corners: [[f64; 5]; GRID * GRID] = std::array::from_fn(|i| {
         let (cx, cy) = ((i % GRID) as f64, (i / GRID) as f64);
         proj.vertex(x0 + cx * sub, y0 + cy * sub)
     });
-    let quad = |c: [usize; 4]| {
-        let mut p = Polygon::EMPTY;
-        for i in c {
-            p.push(corners[i]);
-        }
-        p
+    let cells = SubCells {
+        proj: &proj,
+        corners: &corners,
+        sub,
+        domain: match chart.domain {
+            Domain::Square => &SQUARE[..],
+            Domain::Triangle => &TRIANGLE[..],
+        },
     };
-    // the cell's image is convex: with its corners inside the domain, no sub-cell needs clipping
-    let inside = whole.v[..whole.n].iter().all(on_domain);
-    let sub_area = sub * sub;
-    let (mut sum, mut own_area) = (DVec3::ZERO, 0.0);
-    for i in 0..SUB_CELLS {
-        let c = (i / VISIBILITY_SIDE as usize) * GRID + i % VISIBILITY_SIDE as usize;
-        if coarseness >= 1.0 {
-            // the midpoint rule: the sub-cell's centre, where it is on the patch and seen
-            let (cx, cy) = (corners[c][0] + 0.5 * sub, corners[c][1] + 0.5 * sub);
-            let p = proj.vertex(cx, cy);
-            let (o, d, dist) = proj.sight(cx, cy);
-            if on_domain(&p) && seen(o, d, dist) {
-                let (pu, pv) = ((p[2] / p[4]) as f32, (p[3] / p[4]) as f32);
-                sum += sub_area * smooth(pu, pv).as_dvec3();
-            } else {
-                own_area += sub_area;
-            }
-            continue;
-        }
-        let square = quad([c, c + 1, c + GRID + 1, c + GRID]);
-        let on = if inside {
-            square
-        } else {
-            domain.iter().fold(square, |p, &k| p.clip(k))
-        };
-        let covered = if inside { sub_area } else { on.area() };
-        if covered <= 0.0 {
-            own_area += sub_area;
-            continue;
-        }
-        let (cx, cy) = on.centre();
-        let (o, d, dist) = proj.sight(cx, cy);
-        if !seen(o, d, dist) {
-            own_area += sub_area;
-            continue;
-        }
-        sum += integrate(layout, field, chart, &on);
-        own_area += (sub_area - covered).max(0.0);
-    }
+    let midpoint = coarseness >= 1.0;
+    let (sum, own_area) = if midpoint {
+        cells.midpoints(layout, field, chart, &mut seen)
+    } else {
+        // the cell's image is convex: with its corners inside the domain, no sub-cell needs
+        // clipping
+        let inside = whole.v[..whole.n].iter().all(|p| cells.on_domain(p));
+        cells.texels(layout, field, chart, inside, &mut seen)
+    };
     let own = if own_area <= 0.0 {
         DVec3::ZERO
-    } else if coarseness >= 1.0 {
-        smooth(u, v).as_dvec3()
+    } else if midpoint {
+        own_area * smooth(u, v).as_dvec3()
     } else {
-        field[layout.texel(chart.patch, chart.local, u, v)].as_dvec3()
+        own_area * field[layout.texel(chart.patch, chart.local, u, v)].as_dvec3()
     };
-    ((sum + own_area * own) / (side * side)).as_vec3a()
+    ((sum + own) / (side * side)).as_vec3a()
 }
 
-/// The (u, v) area of the texel under the centre of film cell `whole` over the cell's
-/// footprint; 0 where the cell reaches the plane's horizon. The choice of rule it drives is
-/// made per cell, not per sample, so it keeps the expectation over the pixel.
-fn texels_per_cell(layout: &Layout, chart: &Chart, whole: &Polygon) -> f64 {
-    let corners = &whole.v[..whole.n];
-    if corners.iter().any(|p| p[4] <= 0.0) {
-        return 0.0;
+/// A film cell's `VISIBILITY_SIDE`^2 sub-cells seen through a projection.
+struct SubCells<'a> {
+    proj: &'a Projection,
+    /// The sub-cells' corners, row by row.
+    corners: &'a [[f64; 5]; GRID * GRID],
+    /// Side of a sub-cell (pixels).
+    sub: f64,
+    /// The patch's domain as half-planes.
+    domain: &'a [[f64; 3]],
+}
+
+impl SubCells<'_> {
+    /// Whether film vertex `p` is strictly inside the patch's domain.
+    fn on_domain(&self, p: &[f64; 5]) -> bool {
+        self.domain
+            .iter()
+            .all(|k| k[0] * p[2] + k[1] * p[3] + k[2] * p[4] > 0.0)
     }
-    let uv = |p: &[f64; 5]| (p[2] / p[4], p[3] / p[4]);
-    let mut twice = 0.0;
-    let (mut cu, mut cv) = (0.0, 0.0);
-    for i in 0..corners.len() {
-        let ((ax, ay), (bx, by)) = (uv(&corners[i]), uv(&corners[(i + 1) % corners.len()]));
-        twice += ax * by - bx * ay;
-        (cu, cv) = (cu + 0.25 * ax, cv + 0.25 * ay);
+
+    /// The top-left corner of sub-cell `i`, as an index into `corners`.
+    fn corner(i: usize) -> usize {
+        (i / VISIBILITY_SIDE as usize) * GRID + i % VISIBILITY_SIDE as usize
     }
-    let (cu, cv) = (cu.clamp(0.0, 1.0) as f32, cv.clamp(0.0, 1.0) as f32);
-    let texel = layout.texel(chart.patch, chart.local, cu, cv);
-    // world area -> (u, v) area on the chart's plane
-    let per_area = chart.du.cross(chart.dv).dot(chart.normal).abs() as f64;
-    layout.areas[texel] as f64 * per_area / (0.5 * twice.abs())
+
+    /// Whether film point (x, y) is seen: `seen` for camera rays, always after a chain.
+    fn visible(&self, x: f64, y: f64, seen: &mut impl FnMut(Vec3A, Vec3A, f32) -> bool) -> bool {
+        self.proj
+            .sight(x, y)
+            .is_none_or(|(o, d, dist)| seen(o, d, dist))
+    }
+
+    /// The midpoint rule: film area x the smooth field at each sub-cell's centre that is on
+    /// the patch and seen, summed, and the film area of the other sub-cells.
+    fn midpoints(
+        &self,
+        layout: &Layout,
+        field: &[Vec3A],
+        chart: &Chart,
+        seen: &mut impl FnMut(Vec3A, Vec3A, f32) -> bool,
+    ) -> (DVec3, f64) {
+        let area = self.sub * self.sub;
+        let (mut points, mut n, mut own_area) = ([(0.0f32, 0.0f32); SUB_CELLS], 0, 0.0);
+        for i in 0..SUB_CELLS {
+            let c = self.corners[Self::corner(i)];
+            let (cx, cy) = (c[0] + 0.5 * self.sub, c[1] + 0.5 * self.sub);
+            let p = self.proj.vertex(cx, cy);
+            if self.on_domain(&p) && self.visible(cx, cy, seen) {
+                points[n] = ((p[2] / p[4]) as f32, (p[3] / p[4]) as f32);
+                n += 1;
+            } else {
+                own_area += area;
+            }
+        }
+        let mut values = [Vec3A::ZERO; SUB_CELLS];
+        layout.filtered_near(field, chart.patch, chart.local, &points[..n], &mut values);
+        let sum = values[..n]
+            .iter()
+            .fold(DVec3::ZERO, |s, v| s + area * v.as_dvec3());
+        (sum, own_area)
+    }
+
+    /// Film area x value of the texels under each sub-cell's part on the patch, where seen,
+    /// summed, and the film area of the rest (off the patch or hidden). `inside`: the whole
+    /// cell is on the patch.
+    fn texels(
+        &self,
+        layout: &Layout,
+        field: &[Vec3A],
+        chart: &Chart,
+        inside: bool,
+        seen: &mut impl FnMut(Vec3A, Vec3A, f32) -> bool,
+    ) -> (DVec3, f64) {
+        let area = self.sub * self.sub;
+        let (mut sum, mut own_area) = (DVec3::ZERO, 0.0);
+        for i in 0..SUB_CELLS {
+            let c = Self::corner(i);
+            let mut square = Polygon::EMPTY;
+            for k in [c, c + 1, c + GRID + 1, c + GRID] {
+                square.push(self.corners[k]);
+            }
+            let on = if inside {
+                square
+            } else {
+                self.domain.iter().fold(square, |p, &k| p.clip(k))
+            };
+            let covered = if inside { area } else { on.area() };
+            let (cx, cy) = on.centre();
+            if covered <= 0.0 || !self.visible(cx, cy, seen) {
+                own_area += area;
+                continue;
+            }
+            sum += integrate(layout, field, chart, &on);
+            own_area += (area - covered).max(0.0);
+        }
+        (sum, own_area)
+    }
 }
 
 /// Sum over the texels of `chart`'s patch under `poly` of film area x value.

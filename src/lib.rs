@@ -18,6 +18,7 @@ pub mod light_pass; // photons from the lights through specular chains into ligh
 pub mod lightmap; // layouts, Lighting (layout + flux), the EXR store, stored-file rules, merging
 pub mod metrics; // image error metrics (RMSE, relative MSE, mean ratio)
 pub mod optics; // Fresnel, Snell, reflection, Beer-Lambert
+pub mod ray_differential; // how a camera ray moves with film position, through mirrors and glass
 pub mod reference; // unbiased references (light tracer, path tracer) and reference images
 pub mod render; // every integrator behind one entry point; the two-pass recipe
 pub mod sampling; // deterministic streams, stratified samples, light sampling

@@ -2,7 +2,8 @@
 //! is the film-space box filter of the texels over its film cell. Proven against answers
 //! computed independently (texel-by-texel overlap areas in world space for head-on views, a
 //! scanline integral over the film for tilted and grazing ones), on quads, planes, mesh
-//! triangles and adaptive leaves; texels coarser than a cell are read by the midpoint rule;
+//! triangles and adaptive leaves, and to first order after a mirror or a glass ball; texels
+//! coarser than a cell are read by the midpoint rule;
 //! hidden parts and surface edges keep the box filter.
 
 mod common;
@@ -720,4 +721,177 @@ radius = 0.5
         rms < 0.2 * point,
         "footprint rms {rms} against the box filter; a point lookup's {point}"
     );
+}
+
+/// A camera at z = 3 looking down -z at 32 x 32 pixels with `fov`, `extra` shapes and
+/// materials, and a white 4 mm-texel quad from `origin` along `edge_u`, `edge_v`; the
+/// eye pass cuts branches below weight 0.05 (no Fresnel reflections, only the main chain).
+fn chain_scene(
+    fov: f32,
+    extra: &str,
+    origin: [f32; 3],
+    edge_u: [f32; 3],
+    edge_v: [f32; 3],
+) -> Scene {
+    scene(&format!(
+        r#"
+[render]
+width = 32
+height = 32
+spp = 1
+threshold = 0.05
+[lightmap]
+texel_size = 0.004
+[camera]
+position = [0.0, 0.0, 3.0]
+look_at = [0.0, 0.0, 0.0]
+fov = {fov}
+[materials.white]
+type = "diffuse"
+albedo = [1.0, 1.0, 1.0]
+[[shapes]]
+type = "quad"
+material = "white"
+origin = {origin:?}
+edge_u = {edge_u:?}
+edge_v = {edge_v:?}
+{extra}"#
+    ))
+}
+
+/// Per pixel in `pixels`: the brute-force box filter of `value(texel)` over the pixel, by
+/// 64^2 stratified camera rays followed through mirrors and refractions (`optics`) to the
+/// diffuse quad, and the spread of the values under the pixel (a point lookup's rms error).
+fn chain_box_filter(s: &Scene, pixels: &[usize], value: impl Fn(usize) -> f64) -> Vec<(f64, f64)> {
+    use arvo::optics::{reflect, refract};
+    use arvo::scene::Material;
+    let k = 64;
+    pixels
+        .iter()
+        .map(|&p| {
+            let (i, j) = ((p % 32) as f32, (p / 32) as f32);
+            let (mut sum, mut sum2) = (0.0, 0.0);
+            for a in 0..k {
+                for b in 0..k {
+                    let (x, y) = (
+                        i + (a as f32 + 0.5) / k as f32,
+                        j + (b as f32 + 0.5) / k as f32,
+                    );
+                    let mut ray = s.camera.ray(x, y, 32, 32);
+                    let e = loop {
+                        let hit = s
+                            .accel
+                            .arrive(&ray, 0.0)
+                            .expect("every ray reaches the quad");
+                        let (p, n) = (hit.sh.p, hit.ns);
+                        let d = match s.materials[hit.sh.info.material as usize] {
+                            Material::Mirror { .. } => reflect(ray.direction, n),
+                            Material::Dielectric { ior, .. } => {
+                                let eta = if hit.front { ior } else { 1.0 / ior };
+                                refract(ray.direction, n, eta).expect("no total reflection")
+                            }
+                            _ => {
+                                let shape = s.accel.shape(&hit.sh);
+                                let (patch, u, v) =
+                                    s.layout.coords(shape, &hit.sh.info, p, hit.front).unwrap();
+                                break value(s.layout.texel(patch, 0, u, v));
+                            }
+                        };
+                        let side = if d.dot(hit.ng) > 0.0 { hit.ng } else { -hit.ng };
+                        ray = obvhs::ray::Ray::new(p + 1e-4 * side, d, 0.0, f32::INFINITY);
+                    };
+                    (sum, sum2) = (sum + e, sum2 + e * e);
+                }
+            }
+            let m = (k * k) as f64;
+            (sum / m, (sum2 / m - (sum / m).powi(2)).max(0.0).sqrt())
+        })
+        .collect()
+}
+
+#[test]
+fn diffuse_seen_in_a_mirror_or_through_glass_is_box_filtered_to_first_order() {
+    // At 1 spp, the lightmap term of a pixel seen after a mirror (tilted 30 degrees, flat:
+    // the differentials are exact to first order in the pixel) or through a glass ball
+    // (curved: the ball's normal turns across the footprint) must be close to the brute-force
+    // box filter of the texels, normalised by what a uniform field shows (the chain's
+    // reflectance and Fresnel factors), measured against the error a point lookup would
+    // leave (the texel values' spread under each pixel, 0.82): the mirror within 2 % of it
+    // (0.5 % measured: the perspective change across a pixel, and the brute force's own
+    // noise), the ball within 10 % (3.5 %: its curvature across the footprint). On the ball
+    // only pixels within half its radius of its centre count, where first order holds.
+    let mirror = chain_scene(
+        15.0,
+        r#"
+[materials.mirror]
+type = "mirror"
+reflectance = [1.0, 1.0, 1.0]
+[[shapes]]
+type = "quad"
+material = "mirror"
+origin = [-0.6928, -0.8, 0.4]
+edge_u = [1.3856, 0.0, -0.8]
+edge_v = [0.0, 1.6, 0.0]
+"#,
+        [2.0, -1.5, -1.0],
+        [0.0, 0.0, 4.0],
+        [0.0, 3.0, 0.0],
+    );
+    let ball = chain_scene(
+        25.0,
+        r#"
+[materials.glass]
+type = "dielectric"
+ior = 1.5
+[[shapes]]
+type = "sphere"
+material = "glass"
+center = [0.0, 0.0, 0.0]
+radius = 0.5
+"#,
+        [-1.5, -1.5, -1.5],
+        [3.0, 0.0, 0.0],
+        [0.0, 3.0, 0.0],
+    );
+    let central = |p: usize| {
+        let (x, y) = ((p % 32) as f64 - 15.5, (p / 32) as f64 - 15.5);
+        // the ball's radius on the film: asin(0.5 / 3) over the half field of view, x 16
+        let r = (0.5f64 / 3.0).asin() / 12.5f64.to_radians() * 16.0;
+        (x * x + y * y).sqrt() < 0.5 * r
+    };
+    for (what, s, keep, bar) in [
+        (
+            "mirror",
+            mirror,
+            &(|_| true) as &dyn Fn(usize) -> bool,
+            0.02,
+        ),
+        ("glass ball", ball, &central, 0.1),
+    ] {
+        let n = s.layout.areas.len();
+        let value = |t: usize| 1.0 + ((t * 7) % 3) as f64;
+        let weight = shown(&s, &Irradiance::new(s.layout.clone(), vec![Vec3A::ONE; n]));
+        let field = (0..n).map(|t| Vec3A::splat(value(t) as f32)).collect();
+        let got = shown(&s, &Irradiance::new(s.layout.clone(), field));
+        let pixels: Vec<usize> = (0..32 * 32).filter(|&p| keep(p)).collect();
+        assert!(
+            pixels.iter().all(|&p| weight[p] > 0.5),
+            "{what}: every pixel sees the quad"
+        );
+        let truth = chain_box_filter(&s, &pixels, value);
+        let (mut err2, mut spread2) = (0.0, 0.0);
+        for (&p, (mean, spread)) in pixels.iter().zip(&truth) {
+            err2 += (got[p] / weight[p] - mean).powi(2);
+            spread2 += spread * spread;
+        }
+        let (rms, point) = (
+            (err2 / pixels.len() as f64).sqrt(),
+            (spread2 / pixels.len() as f64).sqrt(),
+        );
+        assert!(pixels.len() > 80, "{what}: {} pixels", pixels.len());
+        assert!(
+            rms < bar * point,
+            "{what}: footprint rms {rms} against the box filter; a point lookup's {point}"
+        );
+    }
 }

@@ -115,7 +115,9 @@ fn large_or_many_things_are_refused_or_loaded_in_seconds() {
         "shapes[2].radius",
     );
     assert!(t.elapsed() < Duration::from_secs(2), "{:?}", t.elapsed());
-    // a diffuse smooth union of 1000 small spheres took 23 s (more on this machine) to load
+    // a diffuse smooth union of 1000 small spheres took 23 s (more on this machine) to load;
+    // now 5-6 s alone, and over 10 s beside the other tests of this file on 2 cores: the bar
+    // is 16 s, still well under the old cost
     let blobs: Vec<String> = (0..1000)
         .map(|i| {
             let (x, z) = ((i % 32) as f32 * 0.06 - 1.0, (i / 32) as f32 * 0.06 - 1.0);
@@ -128,7 +130,7 @@ fn large_or_many_things_are_refused_or_loaded_in_seconds() {
     );
     let (code, err, took, _) = render(&dir, "union", &union, &["--forward-only", "--width", "16"]);
     assert_eq!(code, Some(0), "{err}");
-    assert!(took < Duration::from_secs(10), "{took:?}");
+    assert!(took < Duration::from_secs(16), "{took:?}");
     // one OBJ face of 50,000 vertices took 8 s (fan slivers that every ray tests): refused
     let n = 50_000;
     let mut obj: String = (0..n)

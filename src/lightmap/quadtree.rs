@@ -203,8 +203,59 @@ impl Quadtree {
     /// this is the fixed grid's filter.
     #[inline]
     pub fn filtered(&self, field: &[Vec3A], u: f32, v: f32) -> Vec3A {
+        self.bilinear(field, u, v, self.descend(u, v), |cu, cv| {
+            self.descend(cu, cv)
+        })
+    }
+
+    /// `filtered` at each of `points` into `out`: points near each other (a film cell's
+    /// quarters) share their descents, each node found once.
+    pub fn filtered_near(&self, field: &[Vec3A], points: &[(f32, f32)], out: &mut [Vec3A]) {
+        // descents already made: the centre they were made at -> (node, its level)
+        let mut seen = [((0.0f32, 0.0f32), (0usize, 0u32)); 16];
+        let mut known = 0;
+        let mut last: Option<(u32, u32, (usize, u32))> = None;
+        for (&(u, v), out) in points.iter().zip(out) {
+            // the own leaf: the last one again if (u, v) is in its cell at its level
+            let own = match last {
+                Some((ox, oy, own)) if self.level_cell(u, v, own.1) == (ox, oy) => own,
+                _ => self.descend(u, v),
+            };
+            let (ox, oy) = self.level_cell(u, v, own.1);
+            last = Some((ox, oy, own));
+            *out = self.bilinear(field, u, v, own, |cu, cv| {
+                if let Some((_, found)) = seen[..known].iter().find(|s| s.0 == (cu, cv)) {
+                    return *found;
+                }
+                let found = self.descend(cu, cv);
+                if known < seen.len() {
+                    seen[known] = ((cu, cv), found);
+                    known += 1;
+                }
+                found
+            });
+        }
+    }
+
+    /// The cell holding (u, v) on the virtual grid of level `depth`.
+    #[inline]
+    fn level_cell(&self, u: f32, v: f32, depth: u32) -> (u32, u32) {
+        let cell = |x: f32, n: u32| ((x.max(0.0) * n as f32) as u32).min(n - 1);
+        (cell(u, self.w << depth), cell(v, self.h << depth))
+    }
+
+    /// `filtered` at (u, v) with its own leaf `(own, depth)` found, and `find(u, v)` giving
+    /// the node and level holding another point (a virtual grid centre).
+    #[inline(always)]
+    fn bilinear(
+        &self,
+        field: &[Vec3A],
+        u: f32,
+        v: f32,
+        (own, depth): (usize, u32),
+        mut find: impl FnMut(f32, f32) -> (usize, u32),
+    ) -> Vec3A {
         let leaf = |slot: usize| field[(self.nodes[slot] & !LEAF) as usize];
-        let (own, depth) = self.descend(u, v);
         let (nw, nh) = (self.w << depth, self.h << depth);
         let fx = (u * nw as f32 - 0.5).clamp(0.0, (nw - 1) as f32);
         let fy = (v * nh as f32 - 0.5).clamp(0.0, (nh - 1) as f32);
@@ -212,14 +263,12 @@ impl Quadtree {
         let (x1, y1) = ((x0 + 1).min(nw - 1), (y0 + 1).min(nh - 1));
         let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
         // the own leaf's cell at this level is one of the four corners: no descent for it
-        let cell = |x: f32, n: u32| ((x * n as f32) as u32).min(n - 1);
-        let (ox, oy) = (cell(u.max(0.0), nw), cell(v.max(0.0), nh));
-        let at = |x: u32, y: u32| {
+        let (ox, oy) = self.level_cell(u, v, depth);
+        let mut at = |x: u32, y: u32| {
             if (x, y) == (ox, oy) {
                 return leaf(own);
             }
-            let (slot, d) =
-                self.descend((x as f32 + 0.5) / nw as f32, (y as f32 + 0.5) / nh as f32);
+            let (slot, d) = find((x as f32 + 0.5) / nw as f32, (y as f32 + 0.5) / nh as f32);
             leaf(if d == depth { slot } else { own })
         };
         let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;

@@ -113,6 +113,24 @@ impl Layout {
             }
     }
 
+    /// `filtered` at each of `points` into `out`, sharing the work between nearby points.
+    pub fn filtered_near(
+        &self,
+        field: &[Vec3A],
+        patch: usize,
+        local: u32,
+        points: &[(f32, f32)],
+        out: &mut [Vec3A],
+    ) {
+        let p = &self.patches[patch];
+        if let Some(t) = &p.tree {
+            return t.filtered_near(&field[p.first..p.first + t.leaves()], points, out);
+        }
+        for (&(u, v), out) in points.iter().zip(out) {
+            *out = self.filtered(field, patch, local, u, v);
+        }
+    }
+
     /// Value of a per-texel field at (u, v) of `patch`: bilinear between texel centres on grids
     /// and cube faces (clamped at the patch edges), the texel's own value on mesh triangles.
     /// Adaptive texels interpolate within a level only (`Quadtree::filtered`).
