@@ -345,3 +345,69 @@ fn glass_and_dispersion_inside_the_enclosure_keep_the_series() {
         );
     }
 }
+
+#[test]
+fn moving_objects_inside_the_enclosure_keep_the_series() {
+    // Motion blur with indirect light: a diffuse sphere of the walls' albedo and a lossless
+    // glass ball move (translate and turn) across the shutter inside the enclosure. Each
+    // photon has its own time; every diffuse vertex, on a wall or on the moving sphere (whose
+    // texels live in its own frame), still keeps a of the flux, so the stored flux stays
+    // Phi a / (1 - a) within the static enclosure's 2e-3, and part of it lands on the mover
+    // (3.1 % measured, near its 3.2 % share of the diffuse area; the bar is 1 %).
+    // The two-pass image of the scene is finite and lit.
+    let a = 0.5f32;
+    let text = enclosure(a, true)
+        .replace("[camera]\n", "[camera]\nshutter = [0.0, 1.0]\n")
+        .replace(
+            "[[lights]]",
+            "[materials.glass]\ntype = \"dielectric\"\nior = 1.5\n[[shapes]]\ntype = \"sphere\"\nmaterial = \"glass\"\ncenter = [0.4, 1.0, 0.0]\nradius = 0.2\nmotion = { translate = [0.0, 0.4, 0.0] }\n[[shapes]]\ntype = \"sphere\"\nmaterial = \"wall\"\ncenter = [-0.4, 0.6, -0.3]\nradius = 0.25\nmotion = { translate = [0.3, 0.5, 0.0], rotate = [0.0, 90.0, 0.0] }\n[[lights]]",
+        );
+    let s = scene(&text);
+    assert!(s.motion_blur, "the spheres move");
+    let opts = LightPassOptions {
+        photons: 1 << 18,
+        seed: 11,
+        shard: (0, 1),
+    };
+    let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
+    let (inflow, outflow) = ledger.totals();
+    assert_eq!(inflow, outflow);
+    let want = 4.0 * PI * a as f64 / (1.0 - a as f64);
+    let flux = stored_flux(&lighting, 0);
+    assert!(
+        (flux / want - 1.0).abs() < 2e-3,
+        "stored flux {flux} W, the series gives {want} W"
+    );
+    let areas = &lighting.layout.areas;
+    let e = lighting.lightmap.irradiance(areas);
+    let on_sphere: f64 = lighting
+        .layout
+        .patches
+        .iter()
+        .filter(|p| p.surface.starts_with("shapes[1] "))
+        .flat_map(|p| p.first..p.first + p.texels())
+        .map(|t| e[t][0] as f64 * areas[t] as f64)
+        .sum();
+    assert!(
+        on_sphere > 0.01 * want,
+        "the moving sphere receives indirect light: {on_sphere} W"
+    );
+    let opts = LightPassOptions {
+        photons: 100_000,
+        seed: 12,
+        shard: (0, 1),
+    };
+    let image = arvo::render::two_pass(&s, &opts, &arvo::render::Silent)
+        .unwrap()
+        .image;
+    assert!(
+        image
+            .pixels
+            .iter()
+            .all(|p| p.is_finite() && p.min_element() >= 0.0)
+    );
+    assert!(
+        image.pixels.iter().all(|p| p.x > 0.0),
+        "every pixel sees a lit wall"
+    );
+}
