@@ -5,6 +5,7 @@ mod common;
 
 use arvo::light_pass::{LightPassOptions, run_indirect};
 use common::scene;
+use glam::Vec3A;
 use std::f64::consts::PI;
 
 /// A closed 2 m cube of inward-facing diffuse walls of albedo `a`, a point light of 1 W/sr at
@@ -410,4 +411,63 @@ fn moving_objects_inside_the_enclosure_keep_the_series() {
         image.pixels.iter().all(|p| p.x > 0.0),
         "every pixel sees a lit wall"
     );
+}
+
+#[test]
+fn diffuse_bounces_follow_the_shading_normal() {
+    // The enclosure's walls as OBJ meshes whose vertex normals all lean 60 degrees from the
+    // face (toward each wall's first edge). A diffuse bounce is cosine-distributed about the
+    // shading normal, as the eye pass and the references shade, and what that sends below
+    // the geometric surface is absorbed: for a cosine lobe tilted by t that is (1 - cos t) / 2
+    // of it (the projected disc outside the ellipse of semi-axis cos t), so each bounce keeps
+    // a' = a (1 + cos t) / 2 and the stored flux is Phi a' / (1 - a'): 1.5 Phi for a = 0.8,
+    // against 4 Phi about the face normal. Per photon the kills add a relative spread of
+    // 0.8, 1.6e-3 over 2^18 photons; the bar is 5 of those.
+    let (a, lean) = (0.8f32, 60f32.to_radians());
+    let walls = [
+        ([-1.0f32, 0.0, -1.0], [0.0f32, 0.0, 2.0], [2.0f32, 0.0, 0.0]),
+        ([-1.0, 2.0, -1.0], [2.0, 0.0, 0.0], [0.0, 0.0, 2.0]),
+        ([-1.0, 0.0, -1.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]),
+        ([1.0, 0.0, -1.0], [0.0, 0.0, 2.0], [0.0, 2.0, 0.0]),
+        ([-1.0, 0.0, -1.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]),
+        ([-1.0, 0.0, 1.0], [0.0, 2.0, 0.0], [2.0, 0.0, 0.0]),
+    ];
+    let dir = common::temp_dir("leaning-walls");
+    let mut text = enclosure(a, true);
+    text.truncate(text.find("[[shapes]]").expect("the walls follow the light"));
+    for (i, (o, u, v)) in walls.into_iter().enumerate() {
+        let (o, u, v) = (Vec3A::from(o), Vec3A::from(u), Vec3A::from(v));
+        let n = u.cross(v).normalize() * lean.cos() + u.normalize() * lean.sin();
+        let mut obj = String::new();
+        for p in [o, o + u, o + u + v, o + v] {
+            obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
+        }
+        obj += &format!(
+            "vn {} {} {}\nf 1//1 2//1 3//1\nf 1//1 3//1 4//1\n",
+            n.x, n.y, n.z
+        );
+        let path = dir.join(format!("wall{i}.obj"));
+        std::fs::write(&path, obj).unwrap();
+        text += &format!(
+            "[[shapes]]\ntype = \"mesh\"\nmaterial = \"wall\"\nfile = \"{}\"\n",
+            path.display()
+        );
+    }
+    let s = scene(&text);
+    let opts = LightPassOptions {
+        photons: 1 << 18,
+        seed: 13,
+        shard: (0, 1),
+    };
+    let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
+    let (inflow, outflow) = ledger.totals();
+    assert_eq!(inflow, outflow);
+    let kept = a as f64 * (1.0 + lean.cos() as f64) / 2.0;
+    let want = 4.0 * PI * kept / (1.0 - kept);
+    let flux = stored_flux(&lighting, 0);
+    assert!(
+        (flux / want - 1.0).abs() < 8e-3,
+        "stored flux {flux} W, the leaning series gives {want} W"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

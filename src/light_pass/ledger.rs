@@ -12,7 +12,8 @@ pub struct Ledger {
     pub deposited: [u128; 3],
     /// Absorbed by mirrors, glass (Beer–Lambert) and emitter surfaces.
     pub absorbed: [u128; 3],
-    /// Absorbed by diffuse surfaces (1 - albedo of what reached them; indirect photons).
+    /// Absorbed by diffuse surfaces (1 - albedo of what reached them, and what a shading
+    /// normal sends below the geometric surface; indirect photons).
     pub diffuse_absorbed: [u128; 3],
     /// Stored at diffuse vertices after the first and carried on (indirect photons).
     pub stored: [u128; 3],

@@ -169,8 +169,14 @@ impl PhotonTracer<'_> {
                         &mut ledger.diffuse_absorbed,
                         std::array::from_fn(|c| n[c] - kept[c]),
                     );
+                    // about the shading normal, as the eye pass and the references shade;
+                    // what it sends below the geometric surface is the surface's to absorb
+                    let dir = cosine_hemisphere(arrival.ns, (rng.random(), rng.random()));
+                    if dir.dot(ng) <= 0.0 {
+                        return Ledger::book(&mut ledger.diffuse_absorbed, kept);
+                    }
                     n = kept;
-                    cosine_hemisphere(ng, (rng.random(), rng.random()))
+                    dir
                 }
                 Material::Diffuse { .. } if bounce == 0 => {
                     return Ledger::book(&mut ledger.dropped, n);
