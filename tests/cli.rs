@@ -1,5 +1,5 @@
 //! The `arvo` binary: determinism across thread counts, and every bad-input case giving exit
-//! status 2, a clear message and no output file.
+//! status 2, a clear message and no output file; every example scene loading and rendering.
 
 mod common;
 
@@ -762,4 +762,46 @@ fn diff_prints_the_metrics_as_json_and_refuses_mismatched_sizes() {
     let o = arvo(&["diff", a.to_str().unwrap(), small.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("48x36"));
+}
+
+#[test]
+fn every_example_scene_loads_and_renders_two_pass() {
+    // Each scene in scenes/ (the ones the README and scenes/README.md show) loads and gives a
+    // finite, non-black two-pass thumbnail (40 px wide, 1 spp, 20k photons) with the energy
+    // ledger balanced: an example that stops loading after a format change fails here.
+    let mut seen = 0;
+    for entry in std::fs::read_dir(scenes()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let overrides = arvo::scene::Overrides {
+            width: Some(40),
+            spp: Some(1),
+            ..Default::default()
+        };
+        let s = arvo::scene::load_with(&path, &overrides)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let opts = arvo::light_pass::LightPassOptions {
+            photons: 20_000,
+            seed: 1,
+            shard: (0, 1),
+        };
+        let r = arvo::render::two_pass(&s, &opts, &arvo::render::Silent).unwrap();
+        let (inflow, outflow) = r.light_pass.expect("a light pass ran").ledger.totals();
+        assert_eq!(inflow, outflow, "{}: energy balance", path.display());
+        let px = &r.image.pixels;
+        assert!(
+            px.iter().all(|p| p.is_finite() && p.min_element() >= 0.0),
+            "{}: a non-finite or negative pixel",
+            path.display()
+        );
+        assert!(
+            px.iter().any(|p| p.max_element() > 0.0),
+            "{}: black",
+            path.display()
+        );
+        seen += 1;
+    }
+    assert!(seen >= 12, "{seen} example scenes");
 }
