@@ -358,6 +358,25 @@ pub fn mean(
     {
         return smooth(u, v);
     }
+    integrate_cell(layout, field, chart, &proj, cell, coarseness, &mut seen)
+}
+
+/// `mean`'s integral over the cell where a footprint rule applies (`coarseness` below
+/// `MIDPOINT_LIMIT`), kept out of line so that the common single lookup stays small.
+#[inline(never)]
+fn integrate_cell(
+    layout: &Layout,
+    field: &[Vec3A],
+    chart: &Chart,
+    proj: &Projection,
+    cell: Cell,
+    coarseness: f64,
+    mut seen: impl FnMut(Vec3A, Vec3A, f32) -> bool,
+) -> Vec3A {
+    let (u, v) = chart.uv;
+    let smooth = |u: f32, v: f32| layout.filtered(field, chart.patch, chart.local, u, v);
+    let side = cell.side as f64;
+    let (x0, y0) = (cell.x as f64, cell.y as f64);
     let whole = proj.rect(x0, y0, side, side);
     // the sub-cells' corners, row by row
     let sub = side / VISIBILITY_SIDE as f64;
@@ -366,7 +385,7 @@ pub fn mean(
         proj.vertex(x0 + cx * sub, y0 + cy * sub)
     });
     let cells = SubCells {
-        proj: &proj,
+        proj,
         corners: &corners,
         sub,
         domain: match chart.domain {
@@ -374,23 +393,67 @@ pub fn mean(
             Domain::Triangle => &TRIANGLE[..],
         },
     };
-    let midpoint = coarseness >= 1.0;
-    let (sum, own_area) = if midpoint {
-        cells.midpoints(layout, field, chart, &mut seen)
+    // a cell over texels that all hold one value (most of a caustic lightmap is dark) reads it
+    if let Some(value) = uniform(layout, field, chart, &whole) {
+        return value;
+    }
+    let (sum, own_area, own) = if coarseness >= 1.0 {
+        let mut own = None;
+        let mut own_smooth = || *own.get_or_insert_with(|| smooth(u, v).as_dvec3());
+        let (sum, own_area) = cells.midpoints(layout, field, chart, &mut own_smooth, &mut seen);
+        let own = if own_area > 0.0 {
+            own_smooth()
+        } else {
+            DVec3::ZERO
+        };
+        (sum, own_area, own)
     } else {
+        let own = field[layout.texel(chart.patch, chart.local, u, v)].as_dvec3();
         // the cell's image is convex: with its corners inside the domain, no sub-cell needs
         // clipping
         let inside = whole.v[..whole.n].iter().all(|p| cells.on_domain(p));
-        cells.texels(layout, field, chart, inside, &mut seen)
+        let (sum, own_area) = cells.texels(layout, field, chart, inside, own, &mut seen);
+        (sum, own_area, own)
     };
-    let own = if own_area <= 0.0 {
-        DVec3::ZERO
-    } else if midpoint {
-        own_area * smooth(u, v).as_dvec3()
-    } else {
-        own_area * field[layout.texel(chart.patch, chart.local, u, v)].as_dvec3()
+    ((sum + own_area * own) / (side * side)).as_vec3a()
+}
+
+/// The one value every texel of a grid patch holds under `whole` (the cell's image) and the
+/// ring of texels around it (which the bilinear field also reads), if they all agree and are
+/// at most 64; None otherwise and on adaptive or mesh patches. Then every rule, and every
+/// stand-in, gives that value.
+fn uniform(layout: &Layout, field: &[Vec3A], chart: &Chart, whole: &Polygon) -> Option<Vec3A> {
+    let patch = &layout.patches[chart.patch];
+    let (w, h) = match (&patch.tree, patch.mapping) {
+        (None, Mapping::Grid { w, h }) => (w, h),
+        (None, Mapping::CubeFace { n }) => (n, n),
+        _ => return None,
     };
-    ((sum + own) / (side * side)).as_vec3a()
+    if whole.v[..whole.n].iter().any(|p| p[4] <= 0.0) {
+        return None;
+    }
+    let span = |axis: usize, n: u32| {
+        let (lo, hi) = whole.range(axis);
+        let first = ((lo * n as f64) as u32).saturating_sub(1);
+        let last = ((hi * n as f64) as u32 + 1).min(n - 1);
+        first..last + 1
+    };
+    let (cols, rows) = (span(0, w), span(1, h));
+    if cols.len() * rows.len() > 64 {
+        return None;
+    }
+    let texels = &field[patch.first..];
+    let value = texels[(rows.start * w + cols.start) as usize];
+    rows.flat_map(|r| cols.clone().map(move |c| (r * w + c) as usize))
+        .all(|t| texels[t] == value)
+        .then_some(value)
+}
+
+/// Whether a sub-cell's mean `value` is the stand-in `own` to within rounding: then whether
+/// it is seen changes nothing, and no visibility ray is cast for it (most of a lightmap is
+/// dark or smooth).
+fn stands_in(value: DVec3, own: DVec3) -> bool {
+    (value - own).abs().max_element() <= 1e-6 * (value.abs() + own.abs()).max_element()
 }
 
 /// A film cell's `VISIBILITY_SIDE`^2 sub-cells seen through a projection.
@@ -425,44 +488,58 @@ impl SubCells<'_> {
     }
 
     /// The midpoint rule: film area x the smooth field at each sub-cell's centre that is on
-    /// the patch and seen, summed, and the film area of the other sub-cells.
+    /// the patch and seen (no ray where the value is the stand-in `own()` anyway), summed, and
+    /// the film area of the other sub-cells.
     fn midpoints(
         &self,
         layout: &Layout,
         field: &[Vec3A],
         chart: &Chart,
+        own: &mut impl FnMut() -> DVec3,
         seen: &mut impl FnMut(Vec3A, Vec3A, f32) -> bool,
     ) -> (DVec3, f64) {
         let area = self.sub * self.sub;
-        let (mut points, mut n, mut own_area) = ([(0.0f32, 0.0f32); SUB_CELLS], 0, 0.0);
+        let mut on = [((0.0f32, 0.0f32), (0.0, 0.0)); SUB_CELLS];
+        let (mut n, mut own_area) = (0, 0.0);
         for i in 0..SUB_CELLS {
             let c = self.corners[Self::corner(i)];
             let (cx, cy) = (c[0] + 0.5 * self.sub, c[1] + 0.5 * self.sub);
             let p = self.proj.vertex(cx, cy);
-            if self.on_domain(&p) && self.visible(cx, cy, seen) {
-                points[n] = ((p[2] / p[4]) as f32, (p[3] / p[4]) as f32);
+            if self.on_domain(&p) {
+                on[n] = (((p[2] / p[4]) as f32, (p[3] / p[4]) as f32), (cx, cy));
                 n += 1;
             } else {
                 own_area += area;
             }
         }
+        let points: [(f32, f32); SUB_CELLS] = std::array::from_fn(|i| on[i].0);
         let mut values = [Vec3A::ZERO; SUB_CELLS];
         layout.filtered_near(field, chart.patch, chart.local, &points[..n], &mut values);
-        let sum = values[..n]
-            .iter()
-            .fold(DVec3::ZERO, |s, v| s + area * v.as_dvec3());
+        let mut sum = DVec3::ZERO;
+        for (value, &(_, (cx, cy))) in values.iter().zip(&on[..n]) {
+            let value = value.as_dvec3();
+            if self.proj.sight(cx, cy).is_none()
+                || stands_in(value, own())
+                || self.visible(cx, cy, seen)
+            {
+                sum += area * value;
+            } else {
+                own_area += area;
+            }
+        }
         (sum, own_area)
     }
 
-    /// Film area x value of the texels under each sub-cell's part on the patch, where seen,
-    /// summed, and the film area of the rest (off the patch or hidden). `inside`: the whole
-    /// cell is on the patch.
+    /// Film area x value of the texels under each sub-cell's part on the patch, where seen (no
+    /// ray where its mean is the stand-in `own` anyway), summed, and the film area of the rest
+    /// (off the patch or hidden). `inside`: the whole cell is on the patch.
     fn texels(
         &self,
         layout: &Layout,
         field: &[Vec3A],
         chart: &Chart,
         inside: bool,
+        own: DVec3,
         seen: &mut impl FnMut(Vec3A, Vec3A, f32) -> bool,
     ) -> (DVec3, f64) {
         let area = self.sub * self.sub;
@@ -479,12 +556,17 @@ impl SubCells<'_> {
                 self.domain.iter().fold(square, |p, &k| p.clip(k))
             };
             let covered = if inside { area } else { on.area() };
-            let (cx, cy) = on.centre();
-            if covered <= 0.0 || !self.visible(cx, cy, seen) {
+            if covered <= 0.0 {
                 own_area += area;
                 continue;
             }
-            sum += integrate(layout, field, chart, &on);
+            let part = integrate(layout, field, chart, &on);
+            let (cx, cy) = on.centre();
+            if !stands_in(part / covered, own) && !self.visible(cx, cy, seen) {
+                own_area += area;
+                continue;
+            }
+            sum += part;
             own_area += (area - covered).max(0.0);
         }
         (sum, own_area)
