@@ -323,11 +323,11 @@ impl EyePass<'_> {
 }
 
 /// The indirect part of `lighting` at (u, v) of `patch` (`local`: the triangle within a mesh
-/// patch): its smooth (bilinear) lookup on its own coarse texels.
+/// patch): bilinear on its own coarse texels, across adaptive refinement boundaries too.
 #[inline]
 fn indirect(lighting: &Irradiance, local: u32, (patch, u, v): (usize, f32, f32)) -> Vec3A {
     lighting.indirect().map_or(Vec3A::ZERO, |i| {
-        i.layout().filtered(i.texels(), patch, local, u, v)
+        i.layout().smooth(i.texels(), patch, local, u, v)
     })
 }
 

@@ -118,7 +118,7 @@ pub fn render(scene: &Scene, integrator: &Integrator, progress: &dyn Progress) -
                         seed: s.seed,
                         shard: (0, 1),
                     };
-                    shoot_indirect(scene, &opts, progress)
+                    shoot_indirect(scene, &opts, progress)?
                 }
                 _ => None,
             };
@@ -157,7 +157,7 @@ pub fn two_pass(
     progress: &dyn Progress,
 ) -> Result<Rendered> {
     let (lighting, light_pass) = shoot(scene, opts, progress)?;
-    let indirect = shoot_indirect(scene, opts, progress);
+    let indirect = shoot_indirect(scene, opts, progress)?;
     Ok(Rendered {
         image: eye(
             scene,
@@ -171,27 +171,29 @@ pub fn two_pass(
     })
 }
 
-/// The indirect light of `opts`'s photons where the scene asks for it, reported to `progress`.
+/// The indirect light of `opts`'s photons where the scene asks for it (None where it does
+/// not), reported to `progress`; fails only when adaptive texels do not fit their budget.
 pub fn shoot_indirect(
     scene: &Scene,
     opts: &LightPassOptions,
     progress: &dyn Progress,
-) -> Option<IndirectLight> {
-    scene.indirect_layout.as_ref()?;
-    let batches = light_pass::shard_batches(opts.photons, opts.shard);
-    progress.start(
-        "indirect light",
-        batches.end - batches.start,
-        "photon batches",
-    );
+) -> Result<Option<IndirectLight>> {
+    if scene.indirect_layout.is_none() {
+        return Ok(None);
+    }
+    let batches = light_pass::traced_batches(scene, opts.photons, opts.shard);
+    progress.start("indirect light", batches, "photon batches");
     let start = Instant::now();
-    let (lighting, ledger) = light_pass::run_indirect(scene, opts, &|| progress.step())?;
+    let made = light_pass::run_indirect(scene, opts, &|| progress.step());
     progress.finish();
+    let Some(made) = made else { return Ok(None) };
+    let (lighting, ledger) =
+        made.map_err(|m| Error::Input(format!("adaptive lightmap (indirect part): {m}")))?;
     let seconds = start.elapsed().as_secs_f64();
-    Some(IndirectLight {
+    Ok(Some(IndirectLight {
         lighting,
         report: LightPassReport { ledger, seconds },
-    })
+    }))
 }
 
 /// The light pass of `opts` (adaptive if the scene asks), reported to `progress`.

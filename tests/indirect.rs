@@ -56,7 +56,9 @@ fn a_closed_enclosure_holds_the_interreflection_series() {
             seed: 3,
             shard: (0, 1),
         };
-        let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
+        let (lighting, ledger) = run_indirect(&s, &opts, &|| {})
+            .expect("indirect light asked")
+            .expect("fits its budget");
         let (inflow, outflow) = ledger.totals();
         assert_eq!(inflow, outflow, "albedo {a}: the ledger balances exactly");
         let lm = &lighting.lightmap;
@@ -111,7 +113,7 @@ fn the_eye_pass_adds_the_indirect_light_at_every_diffuse_hit() {
                 .layout()
                 .coords(shape, &hit.sh.info, hit.sh.local_p, hit.front)
                 .unwrap();
-            let want = a as f64 / PI * e.layout().filtered(e.texels(), patch, 0, u, v).x as f64;
+            let want = a as f64 / PI * e.layout().smooth(e.texels(), patch, 0, u, v).x as f64;
             let i = (y * 8 + x) as usize;
             let got = (with.image.pixels[i].x - without.image.pixels[i].x) as f64;
             assert!(
@@ -122,57 +124,72 @@ fn the_eye_pass_adds_the_indirect_light_at_every_diffuse_hit() {
     }
 }
 
+/// A 2 x 2 m floor (albedo 0.8) under a point light 1 m up, and a black wall along its back
+/// edge (0.2 m indirect texels, or adaptive ones refining them).
+fn floor_and_wall(texel_size: f64, adaptive: bool) -> String {
+    format!(
+        "[render]\nwidth = 8\nheight = 8\n[lightmap]\ntexel_size = {texel_size}\nindirect = true\nadaptive = {adaptive}\n[camera]\nposition = [0.0, 1.0, 3.0]\nlook_at = [0.0, 0.5, 0.0]\nfov = 40.0\n[materials.white]\ntype = \"diffuse\"\nalbedo = [0.8, 0.8, 0.8]\n[materials.black]\ntype = \"diffuse\"\nalbedo = [0.0, 0.0, 0.0]\n[[shapes]]\ntype = \"quad\"\nmaterial = \"white\"\norigin = [-1.0, 0.0, -1.0]\nedge_u = [0.0, 0.0, 2.0]\nedge_v = [2.0, 0.0, 0.0]\n[[shapes]]\ntype = \"quad\"\nmaterial = \"black\"\norigin = [-1.0, 0.0, -1.0]\nedge_u = [2.0, 0.0, 0.0]\nedge_v = [0.0, 2.0, 0.0]\n[[lights]]\ntype = \"point\"\nposition = [0.0, 1.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n"
+    )
+}
+
+/// The wall's indirect irradiance at (x, y) in `floor_and_wall`: the floor's radiosity
+/// 0.8 E_d / pi carried by the point-to-point form factor, integrated over the floor by the
+/// midpoint rule on 2 cm cells (a black wall sends nothing back, so no higher orders).
+fn wall_irradiance(x: f64, y: f64) -> f64 {
+    let floor_e = |x: f64, z: f64| {
+        let r2 = x * x + 1.0 + z * z;
+        1.0 / r2 * (1.0 / r2.sqrt()) // I cos / r^2, cos = 1 / r
+    };
+    let n = 100;
+    let mut sum = 0.0;
+    for i in 0..n {
+        for k in 0..n {
+            let (fx, fz) = (
+                -1.0 + 2.0 * (i as f64 + 0.5) / n as f64,
+                -1.0 + 2.0 * (k as f64 + 0.5) / n as f64,
+            );
+            let d = [x - fx, y, -1.0 - fz]; // floor point to wall point
+            let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let (cos_floor, cos_wall) = (d[1] / r2.sqrt(), -d[2] / r2.sqrt());
+            sum += 0.8 * floor_e(fx, fz) / PI * cos_floor * cos_wall / r2;
+        }
+    }
+    sum * (2.0 / n as f64).powi(2)
+}
+
+/// The index of the wall's front patch in `floor_and_wall` (each quad has a front and a back).
+fn wall_patch(layout: &arvo::lightmap::Layout) -> usize {
+    layout
+        .patches
+        .iter()
+        .position(|p| p.surface.contains("shapes[1]") && !p.surface.contains("back"))
+        .expect("the wall's front patch")
+}
+
 #[test]
 fn a_white_floor_lights_a_black_wall_as_the_form_factor_integral_says() {
-    // A 2 x 2 m floor (albedo 0.8) under a point light 1 m up, and a black wall along its back
-    // edge. The wall's indirect irradiance is the floor's radiosity 0.8 E_d(y) / pi carried by
-    // the point-to-point form factor: E(x) = integral over the floor of 0.8 E_d(y) / pi
-    // cos_y cos_x / |x - y|^2 dA_y (a black wall sends nothing back, so no higher orders).
-    // Each wall texel (0.2 m) is checked against that integral averaged over the texel
-    // (midpoint rules: 2 cm on the floor, 4 x 4 points per texel; their error is far below the
-    // 1 to 3 % photon noise), as a z-score with sigma = E / sqrt(photons in the texel); the
-    // bottom row, where the kernel is singular at the corner, is left out.
-    let text = "[render]\nwidth = 8\nheight = 8\n[lightmap]\ntexel_size = 0.0125\nindirect = true\n[camera]\nposition = [0.0, 1.0, 3.0]\nlook_at = [0.0, 0.5, 0.0]\nfov = 40.0\n[materials.white]\ntype = \"diffuse\"\nalbedo = [0.8, 0.8, 0.8]\n[materials.black]\ntype = \"diffuse\"\nalbedo = [0.0, 0.0, 0.0]\n[[shapes]]\ntype = \"quad\"\nmaterial = \"white\"\norigin = [-1.0, 0.0, -1.0]\nedge_u = [0.0, 0.0, 2.0]\nedge_v = [2.0, 0.0, 0.0]\n[[shapes]]\ntype = \"quad\"\nmaterial = \"black\"\norigin = [-1.0, 0.0, -1.0]\nedge_u = [2.0, 0.0, 0.0]\nedge_v = [0.0, 2.0, 0.0]\n[[lights]]\ntype = \"point\"\nposition = [0.0, 1.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n";
-    let s = scene(text);
+    // The wall's indirect irradiance is the floor's radiosity 0.8 E_d(y) / pi carried by the
+    // point-to-point form factor: E(x) = integral over the floor of 0.8 E_d(y) / pi
+    // cos_y cos_x / |x - y|^2 dA_y (`wall_irradiance`). Each wall texel (0.2 m) is checked
+    // against that integral averaged over the texel (midpoint rules: 2 cm on the floor, 4 x 4
+    // points per texel; their error is far below the 1 to 3 % photon noise), as a z-score with
+    // sigma = E / sqrt(photons in the texel); the bottom row, where the kernel is singular at
+    // the corner, is left out.
+    let s = scene(&floor_and_wall(0.0125, false));
     let opts = LightPassOptions {
         photons: 4_000_000,
         seed: 2,
         shard: (0, 1),
     };
-    let (lighting, _) = run_indirect(&s, &opts, &|| {}).unwrap();
+    let (lighting, _) = run_indirect(&s, &opts, &|| {}).unwrap().unwrap();
     let layout = &lighting.layout;
     let e = lighting.lightmap.irradiance(&layout.areas);
     // the wall's front patch: the second shape's first patch (each quad has a front and a back)
-    let wall = layout
-        .patches
-        .iter()
-        .find(|p| p.surface.contains("shapes[1]") && !p.surface.contains("back"))
-        .expect("the wall's front patch");
+    let wall = &layout.patches[wall_patch(layout)];
     let arvo::lightmap::Mapping::Grid { w, h } = wall.mapping else {
         panic!("a grid");
     };
     assert_eq!((w, h), (10, 10), "0.2 m indirect texels on the 2 m wall");
-    let floor_e = |x: f64, z: f64| {
-        let r2 = x * x + 1.0 + z * z;
-        1.0 / r2 * (1.0 / r2.sqrt()) // I cos / r^2, cos = 1 / r
-    };
-    let n = 100; // 2 cm floor cells
-    let wall_e = |x: f64, y: f64| {
-        let mut sum = 0.0;
-        for i in 0..n {
-            for k in 0..n {
-                let (fx, fz) = (
-                    -1.0 + 2.0 * (i as f64 + 0.5) / n as f64,
-                    -1.0 + 2.0 * (k as f64 + 0.5) / n as f64,
-                );
-                let d = [x - fx, y, -1.0 - fz]; // floor point to wall point
-                let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                let (cos_floor, cos_wall) = (d[1] / r2.sqrt(), -d[2] / r2.sqrt());
-                sum += 0.8 * floor_e(fx, fz) / PI * cos_floor * cos_wall / r2;
-            }
-        }
-        sum * (2.0 / n as f64).powi(2)
-    };
     let (mut z2, mut count) = (0.0, 0);
     for b in 1..h {
         for a in 0..w {
@@ -181,7 +198,7 @@ fn a_white_floor_lights_a_black_wall_as_the_form_factor_integral_says() {
             for sub in 0..16 {
                 let x = -1.0 + 0.2 * (a as f64 + ((sub % 4) as f64 + 0.5) / 4.0);
                 let y = 0.2 * (b as f64 + ((sub / 4) as f64 + 0.5) / 4.0);
-                want += wall_e(x, y) / 16.0;
+                want += wall_irradiance(x, y) / 16.0;
             }
             let photons = lighting.lightmap.counts[t] as f64;
             let z = (e[t].x as f64 - want) / (want / photons.sqrt());
@@ -200,6 +217,53 @@ fn a_white_floor_lights_a_black_wall_as_the_form_factor_integral_says() {
         (chi - 1.0).abs() < 3.5 * (2.0 / count as f64).sqrt(),
         "mean z^2 {chi} over {count} texels"
     );
+}
+
+#[test]
+fn adaptive_indirect_texels_keep_the_flux_and_follow_the_form_factor_integral_closer() {
+    // The same photons into fixed indirect texels and into adaptive ones (a pilot of its own
+    // decides the trees): the flux is the same to the quantum, and the value the eye pass reads
+    // (`Layout::smooth`) at 400 points of the wall above its bottom 0.2 m follows
+    // `wall_irradiance` closer where the fixed texels are finer than the photons can fill,
+    // as the scenes' default (indirect texels 16 x the caustic ones, here 5 cm) is, and about
+    // as well where they are already coarse (0.2 m) and well filled. Measured (RMS relative
+    // error): 5 cm and 200k photons, fixed 0.345 and adaptive 0.061 (31 texels against
+    // 6400); 0.2 m and 1M photons, fixed 0.0505 and adaptive 0.0509.
+    let run = |texel_size: f64, adaptive: bool, photons: u64| {
+        let s = scene(&floor_and_wall(texel_size, adaptive));
+        let opts = LightPassOptions {
+            photons,
+            seed: 5,
+            shard: (0, 1),
+        };
+        let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).unwrap().unwrap();
+        let stored: [u64; 3] =
+            std::array::from_fn(|c| lighting.lightmap.quanta.iter().map(|q| q[c]).sum::<u64>());
+        let layout = &lighting.layout;
+        let e = lighting.lightmap.irradiance(&layout.areas);
+        let wall = wall_patch(layout);
+        let mut sq = 0.0;
+        for i in 0..20 {
+            for k in 0..20 {
+                let (u, v) = ((i as f32 + 0.5) / 20.0, 0.1 + 0.9 * (k as f32 + 0.5) / 20.0);
+                let got = layout.smooth(&e, wall, 0, u, v).x as f64;
+                let want = wall_irradiance(2.0 * u as f64 - 1.0, 2.0 * v as f64);
+                sq += ((got - want) / want).powi(2);
+            }
+        }
+        (stored, ledger.totals(), (sq / 400.0).sqrt())
+    };
+    for (texel_size, photons, bar) in [(0.003125, 200_000, 0.5), (0.0125, 1_000_000, 1.25)] {
+        let (fixed_flux, fixed_ledger, fixed_err) = run(texel_size, false, photons);
+        let (flux, ledger, err) = run(texel_size, true, photons);
+        assert_eq!(flux, fixed_flux, "the same photons store the same quanta");
+        assert_eq!(ledger, fixed_ledger, "and book the same flows");
+        assert!(
+            err < bar * fixed_err,
+            "{} m texels, {photons} photons: adaptive RMS relative error {err:.4}, fixed {fixed_err:.4}",
+            16.0 * texel_size
+        );
+    }
 }
 
 #[test]
@@ -303,7 +367,9 @@ fn a_distance_field_enclosure_receives_and_passes_on_indirect_light() {
         seed: 5,
         shard: (0, 1),
     };
-    let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
+    let (lighting, ledger) = run_indirect(&s, &opts, &|| {})
+        .expect("indirect light asked")
+        .expect("fits its budget");
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);
     let flux = stored_flux(&lighting, 0);
@@ -334,7 +400,9 @@ fn glass_and_dispersion_inside_the_enclosure_keep_the_series() {
         seed: 9,
         shard: (0, 1),
     };
-    let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
+    let (lighting, ledger) = run_indirect(&s, &opts, &|| {})
+        .expect("indirect light asked")
+        .expect("fits its budget");
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);
     let want = 4.0 * PI * a as f64 / (1.0 - a as f64);
@@ -370,7 +438,9 @@ fn moving_objects_inside_the_enclosure_keep_the_series() {
         seed: 11,
         shard: (0, 1),
     };
-    let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
+    let (lighting, ledger) = run_indirect(&s, &opts, &|| {})
+        .expect("indirect light asked")
+        .expect("fits its budget");
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);
     let want = 4.0 * PI * a as f64 / (1.0 - a as f64);
@@ -459,7 +529,9 @@ fn diffuse_bounces_follow_the_shading_normal() {
         seed: 13,
         shard: (0, 1),
     };
-    let (lighting, ledger) = run_indirect(&s, &opts, &|| {}).expect("indirect light asked");
+    let (lighting, ledger) = run_indirect(&s, &opts, &|| {})
+        .expect("indirect light asked")
+        .expect("fits its budget");
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);
     let kept = a as f64 * (1.0 + lean.cos() as f64) / 2.0;

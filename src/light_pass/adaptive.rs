@@ -4,8 +4,8 @@
 use super::emission::Emission;
 use super::tracer::{PhotonTracer, Texels};
 use super::{BATCH, Ledger, LightPassOptions, shard_batches};
-use crate::lightmap::Lighting;
 use crate::lightmap::adaptive::{self, Adaptive, PilotPoint};
+use crate::lightmap::{Layout, Lighting};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -20,30 +20,32 @@ pub fn pilot_photons(photons: u64) -> u64 {
 /// photons are independent of every run's.
 const PILOT_STREAMS: u64 = 1 << 63;
 
-/// The light pass into adaptive texels. A pilot (`pilot_photons` more photons, from streams
-/// of their own, traced by every shard so all shards build the same trees) decides each
-/// patch's quadtree (`lightmap::adaptive`); then the run's photons are shot into it. The tree
-/// does not depend on them, so each texel's estimate stays unbiased, and its flux equals a
-/// fixed-texel run's of the same photons exactly.
+/// The light pass into adaptive texels refining `layout`: caustic photons, or (`indirect`)
+/// indirect ones. A pilot (`pilot_photons` more photons, from streams of their own, traced by
+/// every shard so all shards build the same trees) decides each patch's quadtree
+/// (`lightmap::adaptive`); then the run's photons are shot into it. The tree does not depend
+/// on them, so each texel's estimate stays unbiased, and its flux equals a fixed-texel run's
+/// of the same photons exactly.
 pub(super) fn run_adaptive(
     scene: &Scene,
+    layout: &Layout,
+    indirect: bool,
     opts: &LightPassOptions,
     adaptive: &Adaptive,
     batch_done: &(dyn Fn() + Sync),
 ) -> Result<(Lighting, Ledger), String> {
-    let emission = Emission::new(scene, true);
+    let emission = Emission::new(scene, !indirect);
     let tracer = PhotonTracer {
         scene,
         emission: &emission,
-        layout: &scene.layout,
-        indirect: false,
+        layout,
+        indirect,
     };
     let pilot = LightPassOptions {
         photons: pilot_photons(opts.photons),
         ..*opts
     };
-    let refinable: Vec<bool> = scene
-        .layout
+    let refinable: Vec<bool> = layout
         .patches
         .iter()
         .map(|p| p.root_grid().is_some())
@@ -74,8 +76,8 @@ pub(super) fn run_adaptive(
         .collect();
     let points = landed.concat();
     let scale = opts.photons as f64 / pilot.photons.max(1) as f64;
-    let trees = adaptive::trees(&scene.layout, &points, scale, adaptive)?;
-    let layout = scene.layout.refine(trees)?;
+    let trees = adaptive::trees(layout, &points, scale, adaptive)?;
+    let layout = layout.refine(trees)?;
     let texels = Texels::new(layout.texels());
     let mine = shard_batches(opts.photons, opts.shard);
     let tracer = PhotonTracer {

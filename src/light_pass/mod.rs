@@ -62,10 +62,7 @@ pub fn run(
     opts: &LightPassOptions,
     batch_done: &(dyn Fn() + Sync),
 ) -> Result<(Lighting, Ledger), String> {
-    if let Some(a) = &scene.light.adaptive {
-        return adaptive::run_adaptive(scene, opts, a, batch_done);
-    }
-    Ok(shoot_fixed(scene, &scene.layout, false, opts, batch_done))
+    shoot(scene, &scene.layout, false, opts, batch_done)
 }
 
 /// Mixed into the seed for the indirect photons' streams, apart from the caustic ones'.
@@ -74,21 +71,41 @@ const INDIRECT_SALT: u64 = 0x696e_6469_7265_6374;
 /// The indirect light of `scene` (`scene.light.indirect`), or None where it asks for none:
 /// `opts.photons` photons from every light wherever it emits, through specular and diffuse
 /// bounces, stored at every diffuse vertex after their first into the scene's indirect
-/// layout (coarser fixed texels: indirect light is smooth). With the caustic photons (L S+ D)
-/// and the eye pass's direct light (L D) every path to a diffuse vertex is counted once.
+/// layout (coarser texels: indirect light is smooth), refined by a pilot of its own where the
+/// scene asks for adaptive lightmaps. With the caustic photons (L S+ D) and the eye pass's
+/// direct light (L D) every path to a diffuse vertex is counted once. Fails only when
+/// adaptive texels do not fit their budget.
 pub fn run_indirect(
     scene: &Scene,
     opts: &LightPassOptions,
     batch_done: &(dyn Fn() + Sync),
-) -> Option<(Lighting, Ledger)> {
+) -> Option<Result<(Lighting, Ledger), String>> {
     let layout = scene.indirect_layout.as_ref()?;
     let opts = LightPassOptions {
         seed: opts.seed ^ INDIRECT_SALT,
         ..*opts
     };
-    let (mut lighting, ledger) = shoot_fixed(scene, layout, true, &opts, batch_done);
-    lighting.lightmap.indirect = true;
-    Some((lighting, ledger))
+    Some(
+        shoot(scene, layout, true, &opts, batch_done).map(|(mut lighting, ledger)| {
+            lighting.lightmap.indirect = true;
+            (lighting, ledger)
+        }),
+    )
+}
+
+/// `opts`'s photons (caustic, or `indirect`) into `layout`'s texels, or into adaptive ones
+/// refining it where the scene asks.
+fn shoot(
+    scene: &Scene,
+    layout: &Arc<Layout>,
+    indirect: bool,
+    opts: &LightPassOptions,
+    batch_done: &(dyn Fn() + Sync),
+) -> Result<(Lighting, Ledger), String> {
+    match &scene.light.adaptive {
+        Some(a) => adaptive::run_adaptive(scene, layout, indirect, opts, a, batch_done),
+        None => Ok(shoot_fixed(scene, layout, indirect, opts, batch_done)),
+    }
 }
 
 /// `opts`'s photons into `layout`'s fixed texels: caustic photons aimed at the specular
@@ -115,7 +132,8 @@ fn shoot_fixed(
     (Lighting { layout, lightmap }, ledger)
 }
 
-/// Batches the light pass of `scene` traces for shard `shard` (the pilot's included).
+/// Batches one photon population of `scene` (caustic or indirect) traces for shard `shard`
+/// (the pilot's included).
 pub fn traced_batches(scene: &Scene, photons: u64, shard: (u64, u64)) -> u64 {
     let mine = shard_batches(photons, shard);
     let pilot = match scene.light.adaptive {

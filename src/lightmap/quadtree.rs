@@ -172,9 +172,15 @@ impl Quadtree {
         ((self.nodes[node] & !LEAF) as usize, depth)
     }
 
-    /// The node holding (u, v) and its level.
+    /// The leaf node holding (u, v) and its level.
     #[inline]
     fn descend(&self, u: f32, v: f32) -> (usize, u32) {
+        self.descend_to(u, v, u32::MAX)
+    }
+
+    /// The node holding (u, v) on level `max_depth`, or the leaf above it, and its level.
+    #[inline]
+    fn descend_to(&self, u: f32, v: f32, max_depth: u32) -> (usize, u32) {
         let root = |x: f32, n: u32| {
             let f = (x * n as f32).clamp(0.0, n as f32);
             let c = (f as u32).min(n - 1);
@@ -183,7 +189,7 @@ impl Quadtree {
         let ((cx, mut fu), (cy, mut fv)) = (root(u, self.w), root(v, self.h));
         let mut slot = (cy * self.w + cx) as usize;
         let mut depth = 0;
-        while self.nodes[slot] & LEAF == 0 {
+        while self.nodes[slot] & LEAF == 0 && depth < max_depth {
             fu *= 2.0;
             fv *= 2.0;
             let (bx, by) = ((fu >= 1.0) as u32, (fv >= 1.0) as u32);
@@ -203,9 +209,50 @@ impl Quadtree {
     /// this is the fixed grid's filter.
     #[inline]
     pub fn filtered(&self, field: &[Vec3A], u: f32, v: f32) -> Vec3A {
-        self.bilinear(field, u, v, self.descend(u, v), |cu, cv| {
-            self.descend(cu, cv)
+        let own = self.descend(u, v);
+        self.bilinear(field, u, v, own, Edge::Clamp, |cu, cv| {
+            let (slot, d) = self.descend(cu, cv);
+            self.leaf_value(field, if d == own.1 { slot } else { own.0 })
         })
+    }
+
+    /// Value of a per-leaf `field` at (u, v) for light that is smooth everywhere (indirect
+    /// light): bilinear between the centres of a virtual grid at the own leaf's level as in
+    /// `filtered`, but carried across refinement boundaries: a centre in finer leaves reads
+    /// their mean, and one in a coarser leaf reads that leaf's own interpolation there, so a
+    /// field linear across a boundary is reproduced on both sides of it. Toward the patch's
+    /// edges the field is extended linearly from the last two centres (`Edge::Extend`).
+    #[inline]
+    pub fn smooth(&self, field: &[Vec3A], u: f32, v: f32) -> Vec3A {
+        self.smooth_from(field, u, v, self.descend(u, v))
+    }
+
+    /// `smooth` at (u, v) with the leaf `own` holding it (and its level) found.
+    fn smooth_from(&self, field: &[Vec3A], u: f32, v: f32, own: (usize, u32)) -> Vec3A {
+        self.bilinear(field, u, v, own, Edge::Extend, |cu, cv| {
+            match self.descend_to(cu, cv, own.1) {
+                (slot, d) if d < own.1 => self.smooth_from(field, cu, cv, (slot, d)),
+                (slot, _) => self.mean(field, slot),
+            }
+        })
+    }
+
+    /// The field's value at leaf node `slot`.
+    #[inline]
+    fn leaf_value(&self, field: &[Vec3A], slot: usize) -> Vec3A {
+        field[(self.nodes[slot] & !LEAF) as usize]
+    }
+
+    /// The mean of the field over node `slot`'s cell: its leaf's value, or its children's mean.
+    fn mean(&self, field: &[Vec3A], slot: usize) -> Vec3A {
+        let node = self.nodes[slot];
+        if node & LEAF != 0 {
+            return field[(node & !LEAF) as usize];
+        }
+        (0..4)
+            .map(|q| self.mean(field, (node + q) as usize))
+            .sum::<Vec3A>()
+            * 0.25
     }
 
     /// `filtered` at each of `points` into `out`: points near each other (a film cell's
@@ -223,16 +270,19 @@ impl Quadtree {
             };
             let (ox, oy) = self.level_cell(u, v, own.1);
             last = Some((ox, oy, own));
-            *out = self.bilinear(field, u, v, own, |cu, cv| {
-                if let Some((_, found)) = seen[..known].iter().find(|s| s.0 == (cu, cv)) {
-                    return *found;
-                }
-                let found = self.descend(cu, cv);
-                if known < seen.len() {
-                    seen[known] = ((cu, cv), found);
-                    known += 1;
-                }
-                found
+            *out = self.bilinear(field, u, v, own, Edge::Clamp, |cu, cv| {
+                let found = match seen[..known].iter().find(|s| s.0 == (cu, cv)) {
+                    Some((_, found)) => *found,
+                    None => {
+                        let found = self.descend(cu, cv);
+                        if known < seen.len() {
+                            seen[known] = ((cu, cv), found);
+                            known += 1;
+                        }
+                        found
+                    }
+                };
+                self.leaf_value(field, if found.1 == own.1 { found.0 } else { own.0 })
             });
         }
     }
@@ -244,8 +294,9 @@ impl Quadtree {
         (cell(u, self.w << depth), cell(v, self.h << depth))
     }
 
-    /// `filtered` at (u, v) with its own leaf `(own, depth)` found, and `find(u, v)` giving
-    /// the node and level holding another point (a virtual grid centre).
+    /// Bilinear at (u, v) between the centres of the virtual grid at the level of its own
+    /// leaf `(own, depth)`, `corner(u, v)` giving the value at another centre; `edge` says
+    /// what happens beyond the outermost centres.
     #[inline(always)]
     fn bilinear(
         &self,
@@ -253,27 +304,22 @@ impl Quadtree {
         u: f32,
         v: f32,
         (own, depth): (usize, u32),
-        mut find: impl FnMut(f32, f32) -> (usize, u32),
+        edge: Edge,
+        mut corner: impl FnMut(f32, f32) -> Vec3A,
     ) -> Vec3A {
-        let leaf = |slot: usize| field[(self.nodes[slot] & !LEAF) as usize];
         let (nw, nh) = (self.w << depth, self.h << depth);
-        let fx = (u * nw as f32 - 0.5).clamp(0.0, (nw - 1) as f32);
-        let fy = (v * nh as f32 - 0.5).clamp(0.0, (nh - 1) as f32);
-        let (x0, y0) = (fx as u32, fy as u32);
-        let (x1, y1) = ((x0 + 1).min(nw - 1), (y0 + 1).min(nh - 1));
-        let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
+        let ((x0, x1, tx), (y0, y1, ty)) = (edge.centres(u, nw), edge.centres(v, nh));
         // the own leaf's cell at this level is one of the four corners: no descent for it
         let (ox, oy) = self.level_cell(u, v, depth);
         let mut at = |x: u32, y: u32| {
             if (x, y) == (ox, oy) {
-                return leaf(own);
+                return self.leaf_value(field, own);
             }
-            let (slot, d) = find((x as f32 + 0.5) / nw as f32, (y as f32 + 0.5) / nh as f32);
-            leaf(if d == depth { slot } else { own })
+            corner((x as f32 + 0.5) / nw as f32, (y as f32 + 0.5) / nh as f32)
         };
         let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;
         let bottom = at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx;
-        top * (1.0 - ty) + bottom * ty
+        edge.finish(top * (1.0 - ty) + bottom * ty)
     }
 
     /// The split bits in preorder (root by root, row-major), as hexadecimal.
@@ -351,6 +397,45 @@ impl Quadtree {
 /// Most root cells along a side of a tree (a fixed grid's largest side).
 pub const MAX_ROOTS: u32 = super::MAX_GRID_SIDE;
 
+/// What bilinear interpolation between cell centres does beyond the outermost centres.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Edge {
+    /// Holds the outermost centre's value (light that may end sharply at an edge: caustics).
+    Clamp,
+    /// Extends the line through the last two centres, kept non-negative (smooth light, whose
+    /// slope toward an edge a clamp would flatten into a bias).
+    Extend,
+}
+
+impl Edge {
+    /// The two centres (indices of `n` cells across [0, 1]) that interpolate coordinate `t`,
+    /// and the weight of the second.
+    #[inline(always)]
+    pub fn centres(self, t: f32, n: u32) -> (u32, u32, f32) {
+        let f = t.clamp(0.0, 1.0) * n as f32 - 0.5;
+        match self {
+            Edge::Extend if n >= 2 => {
+                let i = (f.floor() as i64).clamp(0, n as i64 - 2) as u32;
+                (i, i + 1, f - i as f32)
+            }
+            _ => {
+                let f = f.clamp(0.0, (n - 1) as f32);
+                let i = f as u32;
+                (i, (i + 1).min(n - 1), f - i as f32)
+            }
+        }
+    }
+
+    /// The interpolated value, kept non-negative where extended.
+    #[inline(always)]
+    pub fn finish(self, value: Vec3A) -> Vec3A {
+        match self {
+            Edge::Clamp => value,
+            Edge::Extend => value.max(Vec3A::ZERO),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -426,5 +511,35 @@ mod tests {
         // within the finer level it is interpolated
         let e = t.filtered(&field, 0.74, 0.25).x;
         assert!(e > 0.0 && e < 100.0, "{e}");
+    }
+
+    #[test]
+    fn the_smooth_filter_carries_a_linear_field_across_refinement_boundaries() {
+        // leaves of three levels (a root beside a level-2 leaf) holding the means of a field
+        // linear in u and v
+        let t = Quadtree::from_splits(2, 2, |c| {
+            matches!((c.depth, c.x, c.y), (0, 1, 0) | (0, 1, 1) | (1, 2, 1))
+        });
+        let f = |u: f32, v: f32| 1.0 + 2.0 * u - 0.5 * v;
+        let field: Vec<Vec3A> = t
+            .leaf_cells()
+            .iter()
+            .map(|c| {
+                let r = c.rect(t.w, t.h);
+                Vec3A::splat(f(0.5 * (r[0] + r[2]) as f32, 0.5 * (r[1] + r[3]) as f32))
+            })
+            .collect();
+        let (mut worst, mut worst_filtered) = (0f32, 0f32);
+        for i in 0..=40 {
+            for k in 0..=40 {
+                let (u, v) = (i as f32 / 40.0, k as f32 / 40.0);
+                worst = worst.max((t.smooth(&field, u, v).x - f(u, v)).abs());
+                worst_filtered = worst_filtered.max((t.filtered(&field, u, v).x - f(u, v)).abs());
+            }
+        }
+        // edges included (extended linearly); the level-bound filter misses by a coarse
+        // leaf's slope
+        assert!(worst < 1e-5, "smooth misses the linear field by {worst}");
+        assert!(worst_filtered > 0.1, "{worst_filtered}");
     }
 }

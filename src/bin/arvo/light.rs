@@ -45,7 +45,8 @@ pub fn run(args: &LightArgs) -> Result<()> {
     if !quiet {
         print_light_pass(&scene, &lighting, &report);
     }
-    let indirect = pool.install(|| arvo::render::shoot_indirect(&scene, &opts, &Bars::new(quiet)));
+    let indirect =
+        pool.install(|| arvo::render::shoot_indirect(&scene, &opts, &Bars::new(quiet)))?;
     if let (Some(i), false) = (&indirect, quiet) {
         print_indirect(i);
     }

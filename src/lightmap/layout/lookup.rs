@@ -3,6 +3,7 @@
 use super::{Layout, Mapping, face_axes};
 use crate::accel::{NO_PATCH, PrimInfo};
 use crate::geometry::{Quad, Shape};
+use crate::lightmap::quadtree::{Edge, Quadtree};
 use crate::sampling::to_frame;
 use glam::Vec3A;
 
@@ -136,24 +137,43 @@ impl Layout {
     /// Adaptive texels interpolate within a level only (`Quadtree::filtered`).
     #[inline]
     pub fn filtered(&self, field: &[Vec3A], patch: usize, local: u32, u: f32, v: f32) -> Vec3A {
+        self.interpolated(field, patch, local, (u, v), Edge::Clamp, Quadtree::filtered)
+    }
+
+    /// `filtered` for a field that is smooth everywhere (indirect light): extended linearly
+    /// toward the patch's edges (`Edge::Extend`), and adaptive texels interpolated across
+    /// refinement boundaries too (`Quadtree::smooth`).
+    #[inline]
+    pub fn smooth(&self, field: &[Vec3A], patch: usize, local: u32, u: f32, v: f32) -> Vec3A {
+        self.interpolated(field, patch, local, (u, v), Edge::Extend, Quadtree::smooth)
+    }
+
+    /// Bilinear between texel centres with `edge`'s rule at the patch's edges, adaptive
+    /// texels read by `tree`.
+    #[inline(always)]
+    fn interpolated(
+        &self,
+        field: &[Vec3A],
+        patch: usize,
+        local: u32,
+        (u, v): (f32, f32),
+        edge: Edge,
+        tree: impl Fn(&Quadtree, &[Vec3A], f32, f32) -> Vec3A,
+    ) -> Vec3A {
         let p = &self.patches[patch];
         if let Some(t) = &p.tree {
-            return t.filtered(&field[p.first..p.first + t.leaves()], u, v);
+            return tree(t, &field[p.first..p.first + t.leaves()], u, v);
         }
         let (w, h) = match p.mapping {
             Mapping::Grid { w, h } => (w, h),
             Mapping::CubeFace { n } => (n, n),
             Mapping::Triangles { .. } => return field[self.texel(patch, local, u, v)],
         };
-        let fx = (u * w as f32 - 0.5).clamp(0.0, (w - 1) as f32);
-        let fy = (v * h as f32 - 0.5).clamp(0.0, (h - 1) as f32);
-        let (x0, y0) = (fx as usize, fy as usize);
-        let (x1, y1) = ((x0 + 1).min(w as usize - 1), (y0 + 1).min(h as usize - 1));
-        let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
-        let at = |x: usize, y: usize| field[p.first + y * w as usize + x];
+        let ((x0, x1, tx), (y0, y1, ty)) = (edge.centres(u, w), edge.centres(v, h));
+        let at = |x: u32, y: u32| field[p.first + (y * w + x) as usize];
         let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;
         let bottom = at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx;
-        top * (1.0 - ty) + bottom * ty
+        edge.finish(top * (1.0 - ty) + bottom * ty)
     }
 }
 
