@@ -26,24 +26,40 @@ pub enum Transport {
     Flux,
 }
 
-/// Scatters a particle arriving along `d` at a specular surface `at` (its normals face the
-/// incident side; inside a dielectric the segment just crossed, `at.t`, absorbs); `u` is a
-/// uniform number for the Fresnel choice and `lambda` the wavelength (nm) the particle carries,
-/// if any. None for materials that are not specular.
+/// Both ways a particle may leave a specular surface: mirror reflection, or a dielectric's
+/// reflection and refraction (None under total internal reflection), each `Bounce` weighted
+/// by absorption and radiance scaling but not by the Fresnel split, which `fresnel` gives
+/// (the reflected share where there is a refracted branch).
+#[derive(Clone, Copy, Debug)]
+pub struct Branches {
+    /// The reflected direction and its weight.
+    pub reflected: Bounce,
+    /// The refracted direction and its weight, where light refracts.
+    pub refracted: Option<Bounce>,
+    /// Fresnel reflectance: the reflected branch's share where both exist.
+    pub fresnel: f32,
+}
+
+/// The branches of a particle arriving along `d` at a specular surface `at` (its normals face
+/// the incident side; inside a dielectric the segment just crossed, `at.t`, absorbs), for
+/// wavelength `lambda` (nm), if any. None for materials that are not specular.
 #[inline]
-pub fn specular(
+pub fn specular_branches(
     material: &Material,
     at: &Arrival,
     d: Vec3A,
-    u: f32,
     lambda: Option<f32>,
     transport: Transport,
-) -> Option<Bounce> {
+) -> Option<Branches> {
     let (ng, ns) = (at.ng, at.ns);
     match *material {
-        Material::Mirror { reflectance } => Some(Bounce {
-            dir: reflect(d, ns),
-            weight: reflectance,
+        Material::Mirror { reflectance } => Some(Branches {
+            reflected: Bounce {
+                dir: reflect(d, ns),
+                weight: reflectance,
+            },
+            refracted: None,
+            fresnel: 1.0,
         }),
         Material::Dielectric {
             ior,
@@ -57,25 +73,43 @@ pub fn specular(
                 beer_lambert(absorption, at.t)
             };
             let eta = if at.front { ior } else { 1.0 / ior };
-            let f = fresnel_dielectric((-d.dot(ns)).max(0.0), eta);
-            match refract(d, ns, eta).filter(|t| t.dot(ng) < 0.0) {
-                Some(t) if u >= f => {
-                    let scale = if transport == Transport::Radiance {
-                        1.0 / (eta * eta)
-                    } else {
-                        1.0
-                    };
-                    Some(Bounce {
-                        dir: t,
-                        weight: att * scale,
-                    })
-                }
-                _ => Some(Bounce {
+            let scale = if transport == Transport::Radiance {
+                1.0 / (eta * eta)
+            } else {
+                1.0
+            };
+            Some(Branches {
+                reflected: Bounce {
                     dir: reflect(d, ns),
                     weight: att,
-                }),
-            }
+                },
+                refracted: refract(d, ns, eta)
+                    .filter(|t| t.dot(ng) < 0.0)
+                    .map(|t| Bounce {
+                        dir: t,
+                        weight: att * scale,
+                    }),
+                fresnel: fresnel_dielectric((-d.dot(ns)).max(0.0), eta),
+            })
         }
         Material::Diffuse { .. } | Material::Emitter { .. } => None,
     }
+}
+
+/// Scatters a particle arriving along `d` at a specular surface `at` (as `specular_branches`);
+/// `u` is a uniform number for the Fresnel choice. None for materials that are not specular.
+#[inline]
+pub fn specular(
+    material: &Material,
+    at: &Arrival,
+    d: Vec3A,
+    u: f32,
+    lambda: Option<f32>,
+    transport: Transport,
+) -> Option<Bounce> {
+    let b = specular_branches(material, at, d, lambda, transport)?;
+    Some(match b.refracted {
+        Some(t) if u >= b.fresnel => t,
+        _ => b.reflected,
+    })
 }

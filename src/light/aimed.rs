@@ -5,7 +5,7 @@ use super::Light;
 use crate::accel::{Motion, PrimInfo};
 use crate::geometry::{Plane, Quad, Shape, Sphere, offset_origin};
 use crate::sampling::{to_frame, uniform_sphere};
-use glam::Vec3A;
+use glam::{DVec3, Vec3A};
 use obvhs::ray::Ray;
 use rand::{RngExt, rngs::SmallRng};
 use std::f64::consts::PI;
@@ -86,6 +86,121 @@ impl Light {
                     )
                 })
             }
+        }
+    }
+
+    /// Whether `wavefront_point` covers this light: point, spot and directional lights, whose
+    /// caustics are deterministic functions of the emission direction or beam position.
+    pub fn has_wavefront(&self) -> bool {
+        matches!(
+            self,
+            Light::Point { .. } | Light::Spot { .. } | Light::Directional { .. }
+        )
+    }
+
+    /// Point (u, v) of the unit square on this light's wavefront toward `targets[target]`
+    /// (directional: from upstream of `world`), or None for lights without wavefronts and
+    /// for a cone too wide for its map (the light within 15 degrees of inside the target's
+    /// bounding sphere). Point and spot lights map the square onto the tangent plane of the
+    /// cone around the target (gnomonic: straight lines there are great circles, so a
+    /// triangle of the square is a spherical triangle of directions whose solid angle is
+    /// exact); directional lights map it onto the square across the beam around the disc
+    /// that covers the target (affine). Points outside the cone or the disc carry no ray.
+    pub fn wavefront_point(
+        &self,
+        targets: &[Sphere],
+        target: usize,
+        world: &Sphere,
+        (u, v): (f64, f64),
+    ) -> Option<WavefrontPoint> {
+        let (x, y) = (2.0 * u - 1.0, 2.0 * v - 1.0);
+        let t = &targets[target];
+        let cone_point = |position: Vec3A| {
+            let (axis, omc) = cone(position, t);
+            let cos_max = 1.0 - omc;
+            if cos_max < (75f64).to_radians().cos() {
+                return None;
+            }
+            let tan_max = (1.0 - cos_max * cos_max).sqrt() / cos_max;
+            let (axis, (t1, t2)) = (axis.as_dvec3(), frame(axis));
+            let dir = (axis + (x * t1 + y * t2) * tan_max).normalize();
+            let inside = 1.0 - axis.dot(dir) <= omc * (1.0 + 1e-9);
+            let m = targets
+                .iter()
+                .filter(|s| {
+                    let (a, omc) = cone(position, s);
+                    1.0 - a.as_dvec3().dot(dir) <= omc * (1.0 + 1e-6) + 1e-12
+                })
+                .count()
+                .max(1);
+            Some((dir, inside, m))
+        };
+        let scale = |v: Vec3A, k: f64| [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k];
+        match *self {
+            Light::Point {
+                position,
+                intensity,
+            } => {
+                let (dir, inside, m) = cone_point(position)?;
+                let ray = Ray::new(position, dir.as_vec3a(), 0.0, f32::INFINITY);
+                Some(WavefrontPoint {
+                    at: dir,
+                    ray: inside.then(|| (ray, scale(intensity, 1.0 / m as f64), m)),
+                })
+            }
+            Light::Spot {
+                position,
+                axis,
+                intensity,
+                cutoff,
+                beam,
+            } => {
+                let (dir, inside, m) = cone_point(position)?;
+                let f = Light::spot_falloff(axis, cutoff, beam, dir.as_vec3a()) as f64;
+                let ray = Ray::new(position, dir.as_vec3a(), 0.0, f32::INFINITY);
+                Some(WavefrontPoint {
+                    at: dir,
+                    ray: (inside && f > 0.0).then(|| (ray, scale(intensity, f / m as f64), m)),
+                })
+            }
+            Light::Directional {
+                direction,
+                irradiance,
+            } => {
+                let (t1, t2) = frame(direction);
+                let r = t.radius as f64;
+                let at = t.center.as_dvec3() + (x * t1 + y * t2) * r;
+                let p = at.as_vec3a();
+                let m = targets
+                    .iter()
+                    .filter(|s| {
+                        let v = p - s.center;
+                        (v - v.dot(direction) * direction).length() <= s.radius * (1.0 + 1e-6)
+                    })
+                    .count()
+                    .max(1);
+                let back = (p - world.center).dot(direction) + world.radius;
+                let ray = Ray::new(p - direction * back.max(0.0), direction, 0.0, f32::INFINITY);
+                Some(WavefrontPoint {
+                    at,
+                    ray: (x * x + y * y <= 1.0)
+                        .then(|| (ray, scale(irradiance, 1.0 / m as f64), m)),
+                })
+            }
+            Light::Sphere { .. } | Light::Quad { .. } => None,
+        }
+    }
+
+    /// The measure of the wavefront triangle whose corners are at `a`, `b`, `c`
+    /// (`WavefrontPoint::at`): the solid angle of the spherical triangle of directions from a
+    /// point or spot light (Van Oosterom and Strackee), the area across a directional beam.
+    pub fn wavefront_measure(&self, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+        match self {
+            Light::Point { .. } | Light::Spot { .. } => {
+                let det = a.dot(b.cross(c)).abs();
+                2.0 * det.atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a))
+            }
+            _ => 0.5 * (b - a).cross(c - a).length(),
         }
     }
 
@@ -237,4 +352,23 @@ fn sample_discs(d: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec
         .count()
         .max(1);
     Some((x, PI * total / m as f64))
+}
+
+/// A point of a light's wavefront (`Light::wavefront_point`).
+#[derive(Clone, Copy, Debug)]
+pub struct WavefrontPoint {
+    /// Where it lies on the emission domain: the unit direction (point and spot lights) or
+    /// the point across the beam (directional lights).
+    pub at: DVec3,
+    /// Its ray, the light's flux density there (W/sr or W/m^2 per channel, shared among the
+    /// m targets' wavefronts that cover it) and m; None outside the cone or disc.
+    pub ray: Option<(Ray, [f64; 3], usize)>,
+}
+
+/// Two unit vectors completing `w` (unit) to an orthonormal frame, in f64.
+fn frame(w: Vec3A) -> (DVec3, DVec3) {
+    (
+        to_frame(w, Vec3A::X).as_dvec3().normalize(),
+        to_frame(w, Vec3A::Y).as_dvec3().normalize(),
+    )
 }

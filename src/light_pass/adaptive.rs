@@ -34,7 +34,7 @@ pub(super) fn run_adaptive(
     adaptive: &Adaptive,
     batch_done: &(dyn Fn() + Sync),
 ) -> Result<(Lighting, Ledger), String> {
-    let emission = Emission::new(scene, !indirect);
+    let emission = Emission::new(scene, !indirect, |_| false);
     let tracer = PhotonTracer {
         scene,
         emission: &emission,

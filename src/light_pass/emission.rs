@@ -26,8 +26,9 @@ pub(super) struct Emission<'a> {
 impl<'a> Emission<'a> {
     /// The emission of `scene`'s lights toward its specular targets (`aimed`: caustic
     /// photons), or toward all its geometry (indirect photons): a sphere around the bounded
-    /// shapes and the planes' lightmap regions.
-    pub(super) fn new(scene: &'a Scene, aimed: bool) -> Self {
+    /// shapes and the planes' lightmap regions. Lights `skip` names shoot no photons (their
+    /// wavefronts stand in for them); the quantum stays that of all the lights.
+    pub(super) fn new(scene: &'a Scene, aimed: bool, skip: impl Fn(usize) -> bool) -> Self {
         let world = world_sphere(scene);
         let targets = if aimed {
             scene.targets.clone()
@@ -48,7 +49,14 @@ impl<'a> Emission<'a> {
         let floor = 1e-3 * sum / weight.len().max(1) as f64;
         let weight: Vec<f64> = weight
             .iter()
-            .map(|&w| if w > 0.0 { w.max(floor) } else { 0.0 })
+            .enumerate()
+            .map(|(i, &w)| {
+                if w > 0.0 && !skip(i) {
+                    w.max(floor)
+                } else {
+                    0.0
+                }
+            })
             .collect();
         let wsum: f64 = weight.iter().sum();
         let mut acc = 0.0;
@@ -101,7 +109,7 @@ impl<'a> Emission<'a> {
 
 /// Bounding sphere of the scene's bounded geometry, 1 m larger: directional photons start
 /// outside it.
-fn world_sphere(scene: &Scene) -> Sphere {
+pub(super) fn world_sphere(scene: &Scene) -> Sphere {
     match scene.accel.bounds() {
         Some(b) => Sphere {
             center: b.center(),

@@ -1,8 +1,8 @@
 //! Where a light pass's flux went, booked exactly in integer quanta.
 
 /// Where the emitted flux went, in quanta per channel: emitted + roulette_gained equals
-/// deposited + absorbed + diffuse_absorbed + escaped + dropped + capped + roulette_lost,
-/// exactly. `stored` (indirect photons) is flux that passed a diffuse vertex where it was
+/// deposited + absorbed + diffuse_absorbed + escaped + dropped + capped + pruned +
+/// roulette_lost, exactly. `stored` (indirect photons) is flux that passed a diffuse vertex where it was
 /// stored and went on: not a sink, so not in the balance.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Ledger {
@@ -23,10 +23,14 @@ pub struct Ledger {
     pub dropped: [u128; 3],
     /// Still travelling at the depth cap.
     pub capped: [u128; 3],
+    /// Wavefront branches that fell below the contribution threshold (`render.threshold`).
+    pub pruned: [u128; 3],
     /// Removed by Russian roulette.
     pub roulette_lost: [u128; 3],
     /// Added by Russian roulette (the survivors' boost).
     pub roulette_gained: [u128; 3],
+    /// What the caustic wavefronts traced (counts, not flux).
+    pub wavefront: super::WavefrontStats,
 }
 
 impl Ledger {
@@ -41,9 +45,11 @@ impl Ledger {
             self.escaped[c] += o.escaped[c];
             self.dropped[c] += o.dropped[c];
             self.capped[c] += o.capped[c];
+            self.pruned[c] += o.pruned[c];
             self.roulette_lost[c] += o.roulette_lost[c];
             self.roulette_gained[c] += o.roulette_gained[c];
         }
+        self.wavefront = self.wavefront.add(o.wavefront);
         self
     }
 
@@ -63,6 +69,7 @@ impl Ledger {
             + s(&self.escaped)
             + s(&self.dropped)
             + s(&self.capped)
+            + s(&self.pruned)
             + s(&self.roulette_lost);
         (s(&self.emitted) + s(&self.roulette_gained), outflow)
     }
@@ -81,6 +88,7 @@ impl Ledger {
             dropped: w(&self.dropped),
             diffuse_absorbed: w(&self.diffuse_absorbed),
             stored: w(&self.stored),
+            pruned: w(&self.pruned),
         }
     }
 }
@@ -102,4 +110,6 @@ pub struct Watts {
     pub diffuse_absorbed: f64,
     /// Stored on the way and carried on (indirect photons).
     pub stored: f64,
+    /// Wavefront branches below the contribution threshold.
+    pub pruned: f64,
 }

@@ -14,15 +14,18 @@ mod adaptive;
 mod emission;
 mod ledger;
 mod tracer;
+mod wavefront;
 
 pub use adaptive::pilot_photons;
 pub use ledger::{Ledger, Watts};
+pub use wavefront::{MAX_LEVELS as WAVEFRONT_LEVELS, WavefrontStats};
 
 use crate::lightmap::{Layout, Lighting};
 use crate::scene::Scene;
 use emission::Emission;
 use std::sync::Arc;
 use tracer::{PhotonTracer, Texels};
+use wavefront::Wavefronts;
 
 pub use crate::lightmap::BATCH;
 
@@ -47,9 +50,13 @@ pub struct LightPassOptions {
 }
 
 /// The batches of shard `index` of `count` for a run of `photons` photons.
-pub fn shard_batches(photons: u64, (index, count): (u64, u64)) -> std::ops::Range<u64> {
-    let total = photons.div_ceil(BATCH) as u128;
-    let at = |i: u64| (total * i as u128 / count.max(1) as u128) as u64;
+pub fn shard_batches(photons: u64, shard: (u64, u64)) -> std::ops::Range<u64> {
+    shard_range(photons.div_ceil(BATCH), shard)
+}
+
+/// Shard `index` of `count`'s part of `0..total` (each shard a contiguous range).
+fn shard_range(total: u64, (index, count): (u64, u64)) -> std::ops::Range<u64> {
+    let at = |i: u64| (total as u128 * i as u128 / count.max(1) as u128) as u64;
     at(index)..at(index + 1)
 }
 
@@ -117,7 +124,9 @@ fn shoot_fixed(
     opts: &LightPassOptions,
     batch_done: &(dyn Fn() + Sync),
 ) -> (Lighting, Ledger) {
-    let emission = Emission::new(scene, !indirect);
+    let wavefronts = (!indirect).then(|| Wavefronts::new(scene)).flatten();
+    let covered = |l: usize| wavefronts.as_ref().is_some_and(|w| w.covers(l));
+    let emission = Emission::new(scene, !indirect, covered);
     let tracer = PhotonTracer {
         scene,
         emission: &emission,
@@ -126,7 +135,10 @@ fn shoot_fixed(
     };
     let texels = Texels::new(layout.texels());
     let batches = shard_batches(opts.photons, opts.shard);
-    let ledger = tracer.shoot_into(&texels, opts, batches.clone(), batch_done);
+    let mut ledger = tracer.shoot_into(&texels, opts, batches.clone(), batch_done);
+    if let Some(w) = &wavefronts {
+        ledger = ledger.add(w.splat(layout, &texels, emission.quantum, opts));
+    }
     let lightmap = texels.into_lightmap(scene.hash, emission.quantum, opts, batches);
     let layout = Arc::clone(layout);
     (Lighting { layout, lightmap }, ledger)

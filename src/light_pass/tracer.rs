@@ -36,10 +36,16 @@ impl Texels {
     /// Adds one photon's quanta to texel `t`.
     #[inline]
     fn add(&self, t: usize, n: [u64; 3]) {
+        self.deposit(t, n);
+        self.counts[t].fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Adds quanta that no photon carried (a wavefront's) to texel `t`.
+    #[inline]
+    pub(super) fn deposit(&self, t: usize, n: [u64; 3]) {
         for (sum, q) in self.quanta[3 * t..3 * t + 3].iter().zip(n) {
             sum.fetch_add(q, Ordering::Relaxed);
         }
-        self.counts[t].fetch_add(1, Ordering::Relaxed);
     }
 
     /// The lightmap of the photons of `batches`.

@@ -3,6 +3,7 @@
 //! the irradiance E = flux / (photons x texel area) the eye pass reads.
 
 pub mod adaptive;
+pub mod coverage;
 mod files;
 mod hash;
 pub mod inspect;

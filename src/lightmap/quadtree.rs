@@ -132,6 +132,31 @@ impl Quadtree {
         self.depth
     }
 
+    /// Walks the tree from the roots down: `enter(rect, leaf)` gets each node's rect
+    /// (u0, v0, u1, v1) and, for a leaf, its index; where it returns false the node's
+    /// children are skipped.
+    pub fn visit(&self, mut enter: impl FnMut([f64; 4], Option<usize>) -> bool) {
+        let mut stack: Vec<(u32, Cell)> = (0..self.w * self.h)
+            .rev()
+            .map(|r| {
+                let cell = Cell {
+                    depth: 0,
+                    x: r % self.w,
+                    y: r / self.w,
+                };
+                (self.nodes[r as usize], cell)
+            })
+            .collect();
+        while let Some((node, cell)) = stack.pop() {
+            let leaf = (node & LEAF != 0).then_some((node & !LEAF) as usize);
+            if enter(cell.rect(self.w, self.h), leaf) && leaf.is_none() {
+                for (q, child) in cell.children().into_iter().enumerate().rev() {
+                    stack.push((self.nodes[node as usize + q], child));
+                }
+            }
+        }
+    }
+
     /// Every leaf's cell, in texel order.
     pub fn leaf_cells(&self) -> Vec<Cell> {
         let mut out = vec![

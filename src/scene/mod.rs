@@ -17,7 +17,9 @@ pub use file::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET};
 pub use material::Material;
 pub use mesh::{Mesh, load_obj, placement};
 pub use overrides::{Overrides, load_with};
-pub use settings::{LightSettings, MAX_DEPTH, RenderSettings};
+pub use settings::{
+    DEFAULT_WAVEFRONT_VERTICES, LightSettings, MAX_DEPTH, RenderSettings, WAVEFRONT_VERTICES,
+};
 
 use crate::accel::Accel;
 use crate::geometry::Sphere;
@@ -44,7 +46,7 @@ pub struct Scene {
     pub targets: Vec<Sphere>,
     /// The patches of every diffuse surface.
     pub layout: Arc<Layout>,
-    /// The indirect light's texels (coarser, fixed), where the scene asks for indirect light.
+    /// The indirect light's texels (coarser), where the scene asks for indirect light.
     pub indirect_layout: Option<Arc<Layout>>,
     /// Hash of geometry, materials, lights and lightmap layout: what a lightmap depends on.
     pub hash: u64,

@@ -35,6 +35,10 @@ pub struct Overrides {
     pub fixed_texels: bool,
     /// No indirect light even where the scene asks for it (its texels are not even built).
     pub no_indirect: bool,
+    /// Caustic wavefronts on or off, whatever the scene asks.
+    pub wavefront: Option<bool>,
+    /// Wavefront vertex budget; implies wavefronts on.
+    pub wavefront_vertices: Option<u64>,
 }
 
 impl Overrides {
@@ -61,6 +65,14 @@ impl Overrides {
             scene.light.indirect = false;
             scene.indirect_layout = None;
         }
+        let vertices = self.wavefront_vertices.or(scene.light.wavefront);
+        scene.light.wavefront = match (self.wavefront, self.wavefront_vertices) {
+            (Some(false), _) => None,
+            (Some(true), _) | (None, Some(_)) => {
+                Some(vertices.unwrap_or(super::DEFAULT_WAVEFRONT_VERTICES))
+            }
+            (None, None) => scene.light.wavefront,
+        };
         if self.fixed_texels {
             scene.light.adaptive = None;
             return;

@@ -120,7 +120,15 @@ pub struct LightSettings {
     pub adaptive: Option<Adaptive>,
     /// Light that bounced off diffuse surfaces too (`[lightmap] indirect`).
     pub indirect: bool,
+    /// Caustic wavefronts for the lights they cover (`[lightmap] wavefront`): the vertices a
+    /// run may trace, or None for random photons only.
+    pub wavefront: Option<u64>,
 }
+
+/// Default vertex budget of caustic wavefronts.
+pub const DEFAULT_WAVEFRONT_VERTICES: u64 = 1 << 20;
+/// Fewest and most wavefront vertices a run may ask for.
+pub const WAVEFRONT_VERTICES: std::ops::RangeInclusive<u64> = 16..=(1 << 32);
 
 /// Largest accepted adaptive lightmap budget (MB).
 pub const MAX_BUDGET_MB: f64 = 65536.0;
@@ -162,6 +170,13 @@ impl LightSettings {
             return Err(format!(
                 "lightmap.max_depth: expected 1 to {MAX_DEPTH}, got {}",
                 self.max_depth
+            ));
+        }
+        if let Some(n) = self.wavefront.filter(|n| !WAVEFRONT_VERTICES.contains(n)) {
+            return Err(format!(
+                "lightmap.wavefront_vertices (--wavefront-vertices): expected {} to {}, got {n}",
+                WAVEFRONT_VERTICES.start(),
+                WAVEFRONT_VERTICES.end()
             ));
         }
         match self.adaptive {

@@ -59,7 +59,8 @@ pub struct Common {
     pub quiet: bool,
 }
 
-/// Lightmap flags (they override `[lightmap]` adaptive, budget_mb, noise_target, indirect).
+/// Lightmap flags (they override `[lightmap]` adaptive, budget_mb, noise_target, indirect,
+/// wavefront, wavefront_vertices).
 #[derive(Args)]
 pub struct AdaptiveArgs {
     /// Adaptive lightmaps: a pilot (a quarter more photons) decides a quadtree of texels per
@@ -80,6 +81,17 @@ pub struct AdaptiveArgs {
     /// only, as `[lightmap] indirect = false`.
     #[arg(long)]
     pub no_indirect: bool,
+    /// Caustic wavefronts instead of random photons for point, spot and directional lights
+    /// (deterministic beams, no noise), as `[lightmap] wavefront = true`; fixed texels only.
+    #[arg(long, conflicts_with = "no_wavefront")]
+    pub wavefront: bool,
+    /// Random photons for every light, as `[lightmap] wavefront = false`.
+    #[arg(long)]
+    pub no_wavefront: bool,
+    /// Most vertices the wavefronts may trace, half for the base grids and half for splits
+    /// where vertices disagree (implies --wavefront; default 1048576).
+    #[arg(long, value_name = "N", conflicts_with = "no_wavefront")]
+    pub wavefront_vertices: Option<u64>,
 }
 
 impl AdaptiveArgs {
@@ -91,6 +103,12 @@ impl AdaptiveArgs {
             noise_target: self.noise_target,
             fixed_texels: self.fixed_texels,
             no_indirect: self.no_indirect,
+            wavefront: match (self.wavefront, self.no_wavefront) {
+                (true, _) => Some(true),
+                (_, true) => Some(false),
+                _ => None,
+            },
+            wavefront_vertices: self.wavefront_vertices,
             ..Overrides::default()
         }
     }

@@ -144,6 +144,17 @@ pub fn print_light_pass(scene: &Scene, lighting: &Lighting, report: &LightPassRe
         w.escaped,
         w.dropped
     );
+    let wf = report.ledger.wavefront;
+    if wf.vertices > 0 {
+        eprintln!(
+            "wavefronts: {} vertices traced, {} triangles deposited as beams, {} mixed at the deepest split ({} levels), {:.4} W pruned below the threshold",
+            wf.vertices,
+            wf.beams,
+            wf.mixed,
+            arvo::light_pass::WAVEFRONT_LEVELS,
+            report.ledger.watts(lm.quantum, lm.photons).pruned
+        );
+    }
     if scene.light.adaptive.is_some() {
         let mb = |l: &lightmap::Layout| lightmap::adaptive::bytes(l) as f64 / (1 << 20) as f64;
         eprintln!(

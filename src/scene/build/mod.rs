@@ -318,6 +318,7 @@ fn light_settings(l: &LightmapFile) -> Checked<LightSettings> {
         max_depth: l.max_depth,
         adaptive: l.adaptive.then_some(adaptive),
         indirect: l.indirect,
+        wavefront: l.wavefront.then_some(l.wavefront_vertices),
     };
     light.validate()?;
     Ok(light)

@@ -120,6 +120,10 @@ pub struct LightmapFile {
     pub noise_target: f64,
     /// Also light that bounced between diffuse surfaces (a second photon population).
     pub indirect: bool,
+    /// Caustic wavefronts instead of random photons for the lights they cover.
+    pub wavefront: bool,
+    /// Most vertices the wavefronts of a run may trace.
+    pub wavefront_vertices: u64,
 }
 
 impl Default for LightmapFile {
@@ -132,6 +136,8 @@ impl Default for LightmapFile {
             budget_mb: DEFAULT_BUDGET_MB,
             noise_target: DEFAULT_NOISE_TARGET,
             indirect: true,
+            wavefront: false,
+            wavefront_vertices: crate::scene::DEFAULT_WAVEFRONT_VERTICES,
         }
     }
 }

@@ -1,0 +1,352 @@
+//! Caustic wavefronts: for each point, spot or directional light and each specular target,
+//! a grid over the emission square (`Light::wavefront_point`: a triangle of the square is a
+//! spherical triangle of directions, or a triangle across a directional beam, whose measure
+//! is exact) whose vertices are traced deterministically through every specular branch
+//! (`trace`). Where a triangle's three vertices have branches of the same signatures, each
+//! common branch is a beam: its flux (the triangle's measure times the mean of its
+//! vertices' flux densities) is spread over
+//! the triangle its three landings make in the patch's (u, v), by exact coverage of the
+//! texels (`lightmap::coverage`). Triangles whose vertices disagree are split in four (new
+//! vertices traced) down to `MAX_LEVELS`; below that what still disagrees is deposited at the
+//! vertices' own landings, a third each. Every amount is handed out in integer quanta and
+//! booked as it is, so the ledger balances to the quantum and sums do not depend on the
+//! thread count. The flux is scaled by the run's photon count, the lightmap's N, so the
+//! wavefront's texels read like the photons' they replace.
+
+mod trace;
+
+use super::tracer::Texels;
+use super::{Ledger, LightPassOptions, shard_range};
+use crate::geometry::Sphere;
+use crate::lightmap::{Layout, coverage};
+use crate::sampling::mix64;
+use crate::scene::Scene;
+use glam::DVec3;
+use rayon::prelude::*;
+use trace::{ABSORBED, CAPPED, DROPPED, ESCAPED, LOSSES, PRUNED, Tracer, Vertex};
+
+/// Levels a triangle of the base grid is split down to where its vertices disagree.
+pub const MAX_LEVELS: u32 = 5;
+/// Share of a triangle's flux its vertices may disagree on (branches not all three have)
+/// before it is split: smaller disagreements (faint branches crossing the pruning threshold
+/// or a boundary) go to points at once.
+const SPLIT_SHARE: f64 = 1e-2;
+
+/// One wavefront: a light and the specular target it is aimed at, with its base grid.
+struct Source {
+    light: usize,
+    target: usize,
+    /// Cells per side of the base grid.
+    n: u64,
+}
+
+/// The wavefronts of a scene.
+pub(super) struct Wavefronts<'a> {
+    scene: &'a Scene,
+    sources: Vec<Source>,
+    world: Sphere,
+}
+
+/// What a wavefront run did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WavefrontStats {
+    /// Vertices traced.
+    pub vertices: u64,
+    /// Triangles deposited as beams, all branches agreeing.
+    pub beams: u64,
+    /// Triangles at the deepest level whose disagreeing branches went to points.
+    pub mixed: u64,
+}
+
+impl WavefrontStats {
+    /// Both runs' counts added.
+    pub(super) fn add(self, o: WavefrontStats) -> WavefrontStats {
+        WavefrontStats {
+            vertices: self.vertices + o.vertices,
+            beams: self.beams + o.beams,
+            mixed: self.mixed + o.mixed,
+        }
+    }
+}
+
+impl<'a> Wavefronts<'a> {
+    /// The wavefronts `scene` asks for (`scene.light.wavefront`), or None where it asks for
+    /// none or none applies: they cover point, spot and directional lights in scenes without
+    /// dispersion or motion blur, into fixed texels (adaptive lightmaps keep random photons).
+    pub(super) fn new(scene: &'a Scene) -> Option<Self> {
+        let vertices = scene.light.wavefront?;
+        if scene.spectral || scene.motion_blur || scene.light.adaptive.is_some() {
+            return None;
+        }
+        let targets = &scene.targets;
+        let world = super::emission::world_sphere(scene);
+        // a light is covered where every one of its cones fits the map
+        let fits = |l: &crate::scene::Light| {
+            (0..targets.len()).all(|t| l.wavefront_point(targets, t, &world, (0.5, 0.5)).is_some())
+        };
+        let pairs: Vec<(usize, usize, f64)> = scene
+            .lights
+            .iter()
+            .enumerate()
+            .filter(|(_, l)| l.has_wavefront() && fits(l))
+            .flat_map(|(i, l)| {
+                (0..targets.len()).map(move |t| {
+                    let f = l.reference_flux(std::slice::from_ref(&targets[t]));
+                    (i, t, f.iter().cloned().fold(0.0, f64::max))
+                })
+            })
+            .filter(|p| p.2 > 0.0)
+            .collect();
+        if pairs.is_empty() {
+            return None;
+        }
+        let total: f64 = pairs.iter().map(|p| p.2).sum();
+        let sources = pairs
+            .into_iter()
+            .map(|(light, target, f)| {
+                // half the budget for the base grids, by flux; the rest for the splits
+                let share = 0.5 * vertices as f64 * f / total;
+                let n = (share.sqrt() as u64).saturating_sub(1).max(1);
+                Source { light, target, n }
+            })
+            .collect();
+        Some(Wavefronts {
+            scene,
+            sources,
+            world,
+        })
+    }
+
+    /// Whether light `light`'s caustics come from wavefronts (its random photons are not shot).
+    pub(super) fn covers(&self, light: usize) -> bool {
+        self.sources.iter().any(|s| s.light == light)
+    }
+
+    /// Traces this shard's rows of every wavefront (`opts.shard`) into `texels` on `layout`,
+    /// in quanta of `quantum`, scaled for a lightmap of `opts.photons` photons. Returns the
+    /// ledger, with what was traced in its `wavefront`.
+    pub(super) fn splat(
+        &self,
+        layout: &Layout,
+        texels: &Texels,
+        quantum: [f64; 3],
+        opts: &LightPassOptions,
+    ) -> Ledger {
+        let run = Run {
+            scene: self.scene,
+            tracer: Tracer {
+                scene: self.scene,
+                layout,
+            },
+            layout,
+            texels,
+            scale: [0, 1, 2].map(|c| opts.photons as f64 / quantum[c]),
+            world: &self.world,
+        };
+        let mut ledger = Ledger::default();
+        let mut stats = WavefrontStats::default();
+        for (k, s) in self.sources.iter().enumerate() {
+            let rows = shard_range(s.n, opts.shard);
+            let (r0, r1) = (rows.start, rows.end);
+            if r0 >= r1 {
+                continue;
+            }
+            let n = s.n as f64;
+            let row = |j: u64| -> Vec<Vertex> {
+                (0..=s.n)
+                    .into_par_iter()
+                    .map(|i| run.vertex(s, k, (i as f64 / n, j as f64 / n)))
+                    .collect()
+            };
+            let mut lower = row(r0);
+            stats.vertices += lower.len() as u64;
+            for j in r0..r1 {
+                let upper = row(j + 1);
+                stats.vertices += upper.len() as u64;
+                let (l, st) = (0..s.n as usize)
+                    .into_par_iter()
+                    .map(|i| {
+                        let (x0, x1) = (i as f64 / n, (i + 1) as f64 / n);
+                        let (y0, y1) = (j as f64 / n, (j + 1) as f64 / n);
+                        let (a, b, c, d) = (&lower[i], &lower[i + 1], &upper[i + 1], &upper[i]);
+                        let mut ledger = Ledger::default();
+                        let mut st = WavefrontStats::default();
+                        let p = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
+                        run.triangle(s, k, [p[0], p[1], p[2]], [a, b, c], 0, &mut ledger, &mut st);
+                        run.triangle(s, k, [p[0], p[2], p[3]], [a, c, d], 0, &mut ledger, &mut st);
+                        (ledger, st)
+                    })
+                    .reduce(
+                        || (Ledger::default(), WavefrontStats::default()),
+                        |a, b| (a.0.add(b.0), a.1.add(b.1)),
+                    );
+                ledger = ledger.add(l);
+                stats = stats.add(st);
+                lower = upper;
+            }
+        }
+        ledger.wavefront = stats;
+        ledger
+    }
+}
+
+/// One run's wavefront state.
+struct Run<'a> {
+    scene: &'a Scene,
+    tracer: Tracer<'a>,
+    layout: &'a Layout,
+    texels: &'a Texels,
+    /// Quanta per watt of flux density per unit square area, per channel (the lightmap's N
+    /// over its quantum).
+    scale: [f64; 3],
+    world: &'a Sphere,
+}
+
+impl Run<'_> {
+    /// The traced vertex at (u, v) of source `k`'s emission square.
+    fn vertex(&self, s: &Source, k: usize, at: (f64, f64)) -> Vertex {
+        let light = &self.scene.lights[s.light];
+        let Some(point) = light.wavefront_point(&self.scene.targets, s.target, self.world, at)
+        else {
+            return Vertex::default();
+        };
+        let mut vertex = match point.ray {
+            Some((ray, flux, m)) => {
+                let sig = mix64((k as u64) << 8 | m.min(255) as u64);
+                self.tracer.vertex(ray, DVec3::from_array(flux), sig)
+            }
+            None => Vertex::default(),
+        };
+        vertex.at = point.at;
+        vertex
+    }
+
+    /// Deposits the triangle `p` of the emission square whose vertices are `v`, split down
+    /// to `MAX_LEVELS` where they disagree.
+    #[allow(clippy::too_many_arguments)]
+    fn triangle(
+        &self,
+        s: &Source,
+        k: usize,
+        p: [(f64, f64); 3],
+        v: [&Vertex; 3],
+        level: u32,
+        ledger: &mut Ledger,
+        stats: &mut WavefrontStats,
+    ) {
+        let agree = v[0].agrees(v[1]) && v[0].agrees(v[2]);
+        if !agree && level < MAX_LEVELS && disagreement(v) > SPLIT_SHARE {
+            let mid = |a: (f64, f64), b: (f64, f64)| (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1));
+            let m = [mid(p[0], p[1]), mid(p[1], p[2]), mid(p[2], p[0])];
+            let mv = m.map(|at| self.vertex(s, k, at));
+            stats.vertices += 3;
+            let children = [
+                ([p[0], m[0], m[2]], [v[0], &mv[0], &mv[2]]),
+                ([m[0], p[1], m[1]], [&mv[0], v[1], &mv[1]]),
+                ([m[2], m[1], p[2]], [&mv[2], &mv[1], v[2]]),
+                ([m[0], m[1], m[2]], [&mv[0], &mv[1], &mv[2]]),
+            ];
+            for (cp, cv) in children {
+                self.triangle(s, k, cp, cv, level + 1, ledger, stats);
+            }
+            return;
+        }
+        if agree {
+            stats.beams += 1;
+        } else {
+            stats.mixed += 1;
+        }
+        self.deposit(&self.scene.lights[s.light], v, ledger);
+    }
+
+    /// Hands out the flux of the triangle whose vertices are `v` (on `light`'s wavefront):
+    /// beams for the branches all three share, points at the others' landings, the rest to
+    /// the ledger's losses. Each piece is rounded to quanta on its own and booked as it is
+    /// handed out, so the ledger balances exactly (the rounding moves less than a quantum,
+    /// 2^-30 of a photon's flux, per piece).
+    fn deposit(&self, light: &crate::scene::Light, v: [&Vertex; 3], ledger: &mut Ledger) {
+        let measure = light.wavefront_measure(v[0].at, v[1].at, v[2].at);
+        // quanta per unit of a vertex's flux density: a third of the triangle each
+        let k: [f64; 3] = self.scale.map(|s| s * measure / 3.0);
+        let quanta = |x: DVec3, f: f64| -> [u64; 3] {
+            [x.x * k[0], x.y * k[1], x.z * k[2]].map(|q| (q * f).round().max(0.0) as u64)
+        };
+        let book = |column: &mut [u128; 3], emitted: &mut [u128; 3], q: [u64; 3]| {
+            Ledger::book(column, q);
+            Ledger::book(emitted, q);
+        };
+        for c in 0..LOSSES {
+            let q = quanta(v[0].lost[c] + v[1].lost[c] + v[2].lost[c], 1.0);
+            let column = match c {
+                ABSORBED => &mut ledger.absorbed,
+                ESCAPED => &mut ledger.escaped,
+                DROPPED => &mut ledger.dropped,
+                PRUNED => &mut ledger.pruned,
+                CAPPED => &mut ledger.capped,
+                _ => unreachable!("five loss columns"),
+            };
+            book(column, &mut ledger.emitted, q);
+        }
+        PIECES.with_borrow_mut(|pieces| {
+            for (t, vt) in v.iter().enumerate() {
+                for l in &vt.landings {
+                    let others = [(t + 1) % 3, (t + 2) % 3].map(|o| v[o].find(l.sig));
+                    match others {
+                        // a beam, handed out once, from the first vertex
+                        [Some(a), Some(b)] if t == 0 => {
+                            let ls = [l, a, b];
+                            let flux = l.flux + a.flux + b.flux;
+                            let tri = ls.map(|l| (l.u as f64, l.v as f64));
+                            let covered = coverage::cover(self.layout, l.patch, tri, pieces);
+                            let total: f64 = pieces.iter().map(|p| p.1).sum();
+                            if !covered || total.is_nan() || total <= 1e-24 {
+                                let centre = |i: usize| {
+                                    ((tri[0].0 + tri[1].0 + tri[2].0) / 3.0) as f32 * (1 - i) as f32
+                                        + ((tri[0].1 + tri[1].1 + tri[2].1) / 3.0) as f32 * i as f32
+                                };
+                                let at = self.layout.texel(l.patch, l.local, centre(0), centre(1));
+                                pieces.clear();
+                                pieces.push((at, 1.0));
+                            }
+                            let total: f64 = pieces.iter().map(|p| p.1).sum();
+                            for &(texel, area) in pieces.iter() {
+                                let q = quanta(flux, area / total);
+                                self.texels.deposit(texel, q);
+                                book(&mut ledger.deposited, &mut ledger.emitted, q);
+                            }
+                        }
+                        [Some(_), Some(_)] => {}
+                        // a branch not all three have: at its own landing, a third
+                        _ => {
+                            let q = quanta(l.flux, 1.0);
+                            self.texels
+                                .deposit(self.layout.texel(l.patch, l.local, l.u, l.v), q);
+                            book(&mut ledger.deposited, &mut ledger.emitted, q);
+                        }
+                    }
+                }
+            }
+        });
+    }
+}
+
+thread_local! {
+    /// The texels a beam covers, reused from beam to beam.
+    static PIECES: std::cell::RefCell<Vec<(usize, f64)>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The share of the flux of vertices `v` carried by branches that not all three have.
+fn disagreement(v: [&Vertex; 3]) -> f64 {
+    let (mut odd, mut all) = (0.0, 0.0);
+    for t in 0..3 {
+        for l in &v[t].landings {
+            let shared = (0..3).all(|o| o == t || v[o].find(l.sig).is_some());
+            if !shared {
+                odd += l.flux.max_element();
+            }
+            all += l.flux.max_element();
+        }
+        all += v[t].lost.iter().map(|x| x.max_element()).sum::<f64>();
+    }
+    if all > 0.0 { odd / all } else { 0.0 }
+}

@@ -1,0 +1,165 @@
+//! Exact coverage of a patch's texels by a polygon in the patch's (u, v): what a caustic
+//! wavefront's beam spreads its flux over. Grids and cube faces are clipped row by row and
+//! then column by column, quadtrees node by node (Sutherland–Hodgman against axis-aligned
+//! lines, shoelace areas), so the cost is the texels covered plus the polygon's perimeter.
+
+use super::{Layout, Mapping};
+
+/// Vertices a clipped triangle may hold: each of the four sides of a box adds at most one.
+const MAX_VERTICES: usize = 8;
+
+/// A convex polygon in (u, v).
+#[derive(Clone, Copy)]
+struct Polygon {
+    v: [(f64, f64); MAX_VERTICES],
+    n: usize,
+}
+
+impl Polygon {
+    /// The part on the `keep` side of the line `axis = at` (axis 0: u, 1: v; `above`: keep
+    /// the coordinates >= at).
+    fn clip(&self, axis: usize, at: f64, above: bool) -> Polygon {
+        let side = |p: (f64, f64)| {
+            let x = if axis == 0 { p.0 } else { p.1 };
+            if above { x - at } else { at - x }
+        };
+        let mut out = Polygon {
+            v: [(0.0, 0.0); MAX_VERTICES],
+            n: 0,
+        };
+        for i in 0..self.n {
+            let (a, b) = (self.v[i], self.v[(i + 1) % self.n]);
+            let (da, db) = (side(a), side(b));
+            if da >= 0.0 && out.n < MAX_VERTICES {
+                out.v[out.n] = a;
+                out.n += 1;
+            }
+            if ((da > 0.0 && db < 0.0) || (da < 0.0 && db > 0.0)) && out.n < MAX_VERTICES {
+                let t = da / (da - db);
+                out.v[out.n] = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
+                out.n += 1;
+            }
+        }
+        if out.n < 3 {
+            out.n = 0;
+        }
+        out
+    }
+
+    /// The part inside the box `[u0, v0, u1, v1]`.
+    fn within(&self, r: [f64; 4]) -> Polygon {
+        self.clip(0, r[0], true)
+            .clip(0, r[2], false)
+            .clip(1, r[1], true)
+            .clip(1, r[3], false)
+    }
+
+    /// Unsigned area (shoelace).
+    fn area(&self) -> f64 {
+        let mut a = 0.0;
+        for i in 0..self.n {
+            let (p, q) = (self.v[i], self.v[(i + 1) % self.n]);
+            a += p.0 * q.1 - q.0 * p.1;
+        }
+        0.5 * a.abs()
+    }
+
+    /// The (u, v) bounds: [u0, v0, u1, v1].
+    fn bounds(&self) -> [f64; 4] {
+        self.v[..self.n].iter().fold(
+            [
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            ],
+            |b, p| [b[0].min(p.0), b[1].min(p.1), b[2].max(p.0), b[3].max(p.1)],
+        )
+    }
+}
+
+/// The texels of patch `patch` that the triangle `tri` (patch (u, v), either orientation)
+/// covers, with the area of each piece in (u, v) units, into `out` (cleared first). False
+/// where the patch's texels are neither a grid nor a quadtree (mesh sub-triangles): the
+/// caller deposits at points there. A triangle outside the patch, or of no area, covers
+/// nothing.
+pub fn cover(
+    layout: &Layout,
+    patch: usize,
+    tri: [(f64, f64); 3],
+    out: &mut Vec<(usize, f64)>,
+) -> bool {
+    out.clear();
+    let p = &layout.patches[patch];
+    let mut v = [(0.0, 0.0); MAX_VERTICES];
+    v[..3].copy_from_slice(&tri);
+    let poly = Polygon { v, n: 3 }.within([0.0, 0.0, 1.0, 1.0]);
+    if let Some(tree) = &p.tree {
+        tree.visit(|rect, leaf| {
+            let piece = poly.within(rect);
+            match leaf {
+                Some(l) if piece.n > 0 => out.push((p.first + l, piece.area())),
+                _ => {}
+            }
+            piece.n > 0
+        });
+        return true;
+    }
+    let (w, h) = match p.mapping {
+        Mapping::Grid { w, h } => (w, h),
+        Mapping::CubeFace { n } => (n, n),
+        Mapping::Triangles { .. } => return false,
+    };
+    if poly.n == 0 {
+        return true;
+    }
+    let b = poly.bounds();
+    let index = |x: f64, n: u32| ((x * n as f64).floor().max(0.0) as u32).min(n - 1);
+    for y in index(b[1], h)..=index(b[3], h) {
+        let row = poly
+            .clip(1, y as f64 / h as f64, true)
+            .clip(1, (y + 1) as f64 / h as f64, false);
+        if row.n == 0 {
+            continue;
+        }
+        let rb = row.bounds();
+        for x in index(rb[0], w)..=index(rb[2], w) {
+            let piece =
+                row.clip(0, x as f64 / w as f64, true)
+                    .clip(0, (x + 1) as f64 / w as f64, false);
+            if piece.n > 0 {
+                out.push((p.first + (y * w + x) as usize, piece.area()));
+            }
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pieces_of_a_clipped_triangle_add_up_to_its_area() {
+        let mut v = [(0.0, 0.0); MAX_VERTICES];
+        v[..3].copy_from_slice(&[(0.13, 0.21), (0.87, 0.34), (0.41, 0.95)]);
+        let tri = Polygon { v, n: 3 };
+        let whole = tri.area();
+        let mut sum = 0.0;
+        for y in 0..7 {
+            for x in 0..5 {
+                let r = [
+                    x as f64 / 5.0,
+                    y as f64 / 7.0,
+                    (x + 1) as f64 / 5.0,
+                    (y + 1) as f64 / 7.0,
+                ];
+                sum += tri.within(r).area();
+            }
+        }
+        assert!(
+            (sum - whole).abs() < 1e-12 * whole.max(1.0),
+            "{sum} vs {whole}"
+        );
+    }
+}

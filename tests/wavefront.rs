@@ -1,0 +1,193 @@
+//! Caustic wavefronts against answers that need no noise: deterministic beams splatted into
+//! the texels must reproduce the irradiance exactly, texel by texel.
+
+mod common;
+
+use arvo::light_pass::{LightPassOptions, run};
+use common::scene;
+
+/// A 2 x 2 m floor (texels `texel` m) under `light` (TOML), with `shapes` (TOML) between
+/// them; wavefronts of `vertices` vertices, no indirect light.
+fn floor_scene(texel: f64, vertices: u64, light: &str, materials: &str, shapes: &str) -> String {
+    format!(
+        "[render]\nwidth = 8\nheight = 8\n[lightmap]\ntexel_size = {texel}\nindirect = false\nwavefront = true\nwavefront_vertices = {vertices}\n[camera]\nposition = [0.0, 1.0, 3.0]\nlook_at = [0.0, 0.5, 0.0]\nfov = 40.0\n[materials.white]\ntype = \"diffuse\"\nalbedo = [0.8, 0.8, 0.8]\n{materials}\n[[shapes]]\ntype = \"quad\"\nmaterial = \"white\"\norigin = [-1.0, 0.0, -1.0]\nedge_u = [0.0, 0.0, 2.0]\nedge_v = [2.0, 0.0, 0.0]\n{shapes}\n[[lights]]\n{light}\n"
+    )
+}
+
+/// A point light of 1 W/sr 2 m above the floor's centre.
+const POINT_LIGHT: &str =
+    "type = \"point\"\nposition = [0.0, 2.0, 0.0]\nintensity = [1.0, 1.0, 1.0]";
+
+/// The caustic lightmap of `text` with 1M photons' normalisation: the floor's irradiance per
+/// texel (row-major, x along v), its texels per side, and the ledger.
+fn floor_caustic(text: &str) -> (Vec<f64>, u32, u32) {
+    let s = scene(text);
+    let opts = LightPassOptions {
+        photons: 1_000_000,
+        seed: 1,
+        shard: (0, 1),
+    };
+    let (lighting, ledger) = run(&s, &opts, &|| {}).unwrap();
+    let (inflow, outflow) = ledger.totals();
+    assert_eq!(inflow, outflow, "the ledger balances to the quantum");
+    let layout = &lighting.layout;
+    let e = lighting.lightmap.irradiance(&layout.areas);
+    let (patch, w, h) = floor(layout);
+    let first = layout.patches[patch].first;
+    let floor_e = (0..(w * h) as usize)
+        .map(|t| e[first + t].x as f64)
+        .collect();
+    (floor_e, w, h)
+}
+
+/// The floor's front patch: index, and its texels per side.
+fn floor(layout: &arvo::lightmap::Layout) -> (usize, u32, u32) {
+    let i = layout
+        .patches
+        .iter()
+        .position(|p| p.surface.contains("shapes[0]") && !p.surface.contains("back"))
+        .expect("the floor's front patch");
+    let arvo::lightmap::Mapping::Grid { w, h } = layout.patches[i].mapping else {
+        panic!("a grid");
+    };
+    (i, w, h)
+}
+
+#[test]
+fn an_index_one_sphere_passes_the_point_lights_irradiance_texel_by_texel() {
+    // Light through a sphere of index 1 goes straight on with nothing reflected, so under it
+    // the floor's caustic lightmap holds the light's own irradiance, I cos / r^2. Each texel
+    // (5 cm) well inside the sphere's footprint (its rim falls 0.63 m from the centre; texels
+    // within 0.5 m are checked) is compared with that averaged over the texel (8 x 8 midpoint
+    // rule): exact to 1e-3, with no photon noise to hide behind.
+    let text = floor_scene(
+        0.05,
+        1 << 20,
+        POINT_LIGHT,
+        "[materials.air]\ntype = \"dielectric\"\nior = 1.0\n",
+        "[[shapes]]\ntype = \"sphere\"\nmaterial = \"air\"\ncenter = [0.0, 1.0, 0.0]\nradius = 0.3\n",
+    );
+    let (e, w, h) = floor_caustic(&text);
+    let (mut worst, mut checked) = (0f64, 0);
+    for y in 0..h {
+        for x in 0..w {
+            // u runs along z, v along x
+            let centre = |a: u32, n: u32| -1.0 + 2.0 * (a as f64 + 0.5) / n as f64;
+            let (z, xw) = (centre(x, w), centre(y, h));
+            if (z * z + xw * xw).sqrt() > 0.5 {
+                continue;
+            }
+            let mut want = 0.0;
+            for k in 0..64 {
+                let dz = 2.0 / w as f64 * (((k % 8) as f64 + 0.5) / 8.0 - 0.5);
+                let dx = 2.0 / h as f64 * (((k / 8) as f64 + 0.5) / 8.0 - 0.5);
+                let r2 = (xw + dx).powi(2) + 4.0 + (z + dz).powi(2);
+                want += 2.0 / r2.sqrt() / r2 / 64.0; // I cos / r^2, cos = 2 / r
+            }
+            let got = e[(y * w + x) as usize];
+            worst = worst.max((got / want - 1.0).abs());
+            checked += 1;
+        }
+    }
+    assert!(checked > 300, "{checked} texels checked");
+    assert!(
+        worst < 1e-3,
+        "worst relative error {worst:.2e} over {checked} texels"
+    );
+}
+
+#[test]
+fn a_glass_slab_passes_the_fresnel_transmitted_beam_shifted_by_its_offset() {
+    // A 1 m square slab of glass (n = 1.5, 0.1 m thick) 1 m above the floor under a
+    // directional beam of 1 W/m^2: every internal reflection is traced, so under the slab the
+    // floor's caustic irradiance is E cos t (1 - R)^2 (1 + R^2 + R^4 + ...) = E cos t (1 - R) /
+    // (1 + R), with R the Fresnel reflectance at the angle t (the same at both faces). Tilted
+    // 30 degrees the transmitted beam keeps its width but is shifted along x, by the height
+    // (1.1 m) times tan t less the slab's lateral offset: texels whose centres lie 5 cm or more
+    // inside that shifted square are checked, exact to 1e-3.
+    for tilt in [0.0f64, 30.0] {
+        let t = tilt.to_radians();
+        let light = format!(
+            "type = \"directional\"\ndirection = [{}, {}, 0.0]\nirradiance = [1.0, 1.0, 1.0]",
+            t.sin(),
+            -t.cos()
+        );
+        let text = floor_scene(
+            0.05,
+            1 << 16,
+            &light,
+            "[materials.glass]\ntype = \"dielectric\"\nior = 1.5\n",
+            "[[shapes]]\ntype = \"box\"\nmaterial = \"glass\"\ncenter = [0.0, 1.05, 0.0]\nsize = [1.0, 0.1, 1.0]\n",
+        );
+        let (e, w, h) = floor_caustic(&text);
+        let (c, n) = (t.cos(), 1.5f64);
+        let sin_t = t.sin() / n;
+        let cos_t = (1.0 - sin_t * sin_t).sqrt();
+        let (rs, rp) = (
+            ((c - n * cos_t) / (c + n * cos_t)).powi(2),
+            ((cos_t - n * c) / (cos_t + n * c)).powi(2),
+        );
+        let r = 0.5 * (rs + rp);
+        let want = c * (1.0 - r) / (1.0 + r);
+        let (offset, fall) = (0.1 * sin_t / cos_t, t.tan());
+        let (lo, hi) = (-0.5 + offset + fall + 2.0 * offset, 0.5 + fall);
+        let (mut worst, mut checked) = (0f64, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let centre = |a: u32, n: u32| -1.0 + 2.0 * (a as f64 + 0.5) / n as f64;
+                let (z, xw) = (centre(x, w), centre(y, h));
+                if xw < lo + 0.05 || xw > hi - 0.05 || z.abs() > 0.45 {
+                    continue;
+                }
+                let err = (e[(y * w + x) as usize] / want - 1.0).abs();
+                worst = worst.max(err);
+                checked += 1;
+            }
+        }
+        assert!(checked > 250, "{tilt} degrees: {checked} texels checked");
+        assert!(
+            worst < 1e-3,
+            "{tilt} degrees: worst relative error {worst:.2e} over {checked} texels (want {want:.6})"
+        );
+    }
+}
+
+#[test]
+fn wavefronts_give_the_same_bytes_at_any_thread_count_and_their_shards_merge_exactly() {
+    // A glass ball's caustic from wavefronts (the point light is covered: no photons) at 1 and
+    // 2 threads, and as three shards merged: the same quanta in every texel, and the same
+    // ledger. A random part stays for the sphere light beside it, which wavefronts do not
+    // cover, so the merge also adds photons.
+    let text = floor_scene(
+        0.02,
+        1 << 14,
+        &format!(
+            "{POINT_LIGHT}\n[[lights]]\ntype = \"sphere\"\ncenter = [0.6, 1.6, 0.0]\nradius = 0.05\nradiance = [3.0, 3.0, 3.0]"
+        ),
+        "[materials.glass]\ntype = \"dielectric\"\nior = 1.5\n",
+        "[[shapes]]\ntype = \"sphere\"\nmaterial = \"glass\"\ncenter = [0.0, 0.8, 0.0]\nradius = 0.3\n",
+    );
+    let s = scene(&text);
+    let shoot = |threads: usize, shard: (u64, u64)| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| common::shoot(&s, 100_000, 3, shard))
+    };
+    let (one, one_ledger) = shoot(1, (0, 1));
+    let (two, two_ledger) = shoot(2, (0, 1));
+    assert_eq!(one.lightmap, two.lightmap, "1 and 2 threads");
+    assert_eq!(one_ledger, two_ledger);
+    let (inflow, outflow) = one_ledger.totals();
+    assert_eq!(inflow, outflow, "the ledger balances to the quantum");
+    assert!(
+        one_ledger.deposited.iter().all(|&d| d > 0),
+        "a caustic landed"
+    );
+    let mut merged = shoot(2, (0, 3)).0.lightmap;
+    for i in 1..3 {
+        merged.merge(&shoot(1, (i, 3)).0.lightmap).unwrap();
+    }
+    assert_eq!(merged, one.lightmap, "three shards merged");
+}
