@@ -212,11 +212,12 @@ impl Level {
         let shear = RayShear::new(ray);
         let mut best = (ray.tmax, u32::MAX);
         if let Some(bvh) = &self.bvh {
+            let back = stepped_back(ray);
             let mut hit = RayHit::none();
-            if bvh.ray_traverse(*ray, &mut hit, |r, slot| {
+            if bvh.ray_traverse(back, &mut hit, |r, slot| {
                 self.shapes[slot].intersect(r, &shear)
             }) {
-                best = (hit.t, hit.primitive_id);
+                best = (hit.t - STEP_BACK, hit.primitive_id);
             }
         }
         let mut r = *ray;
@@ -241,9 +242,28 @@ impl Level {
             return true;
         }
         self.bvh.as_ref().is_some_and(|bvh| {
-            !bvh.ray_traverse_miss(*ray, |r, slot| self.shapes[slot].intersect(r, &shear))
+            let back = stepped_back(ray);
+            !bvh.ray_traverse_miss(back, |r, slot| self.shapes[slot].intersect(r, &shear))
         })
     }
+}
+
+/// How far (in units of the ray's unit direction) BVH rays start behind their origin. obvhs
+/// skips a node whose exit lies nearer than 1e-4 along the ray (its traversal's `EPSILON`), so a
+/// ray that starts inside a shape and leaves its bounds within 1e-4 (a refracted ray entering
+/// a box just short of its edge) would miss the face it leaves by and leak through.
+const STEP_BACK: f32 = 2e-4;
+
+/// `ray` started `STEP_BACK` behind its origin, its interval shifted to match: the same hits,
+/// at `STEP_BACK` more distance.
+#[inline]
+fn stepped_back(ray: &Ray) -> Ray {
+    Ray::new(
+        ray.origin - ray.direction * STEP_BACK,
+        ray.direction,
+        ray.tmin + STEP_BACK,
+        ray.tmax + STEP_BACK,
+    )
 }
 
 /// `ray` with every -0.0 of its direction made +0.0. obvhs takes a ray's octant from

@@ -152,13 +152,13 @@ fn sweep_writes_csv_json_and_charts() {
     );
     assert_eq!(
         methods.iter().filter(|m| m.starts_with("two-pass")).count(),
-        4,
-        "three fixed lightmap resolutions and the adaptive one: {methods:?}"
+        5,
+        "three fixed lightmap resolutions, wavefronts and the adaptive one: {methods:?}"
     );
-    assert!(methods.contains("two-pass (adaptive)"));
+    assert!(methods.contains("two-pass (adaptive)") && methods.contains("two-pass (wavefront)"));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
-    assert!(json["runs"].as_array().unwrap().len() >= 7);
+    assert!(json["runs"].as_array().unwrap().len() >= 8);
     // adaptive against the best fixed resolution at its photon counts
     let rows = json["adaptive_vs_fixed"].as_array().unwrap();
     assert!(!rows.is_empty());

@@ -130,7 +130,8 @@ fn a_glass_slab_passes_the_fresnel_transmitted_beam_shifted_by_its_offset() {
         let r = 0.5 * (rs + rp);
         let want = c * (1.0 - r) / (1.0 + r);
         let (offset, fall) = (0.1 * sin_t / cos_t, t.tan());
-        let (lo, hi) = (-0.5 + offset + fall + 2.0 * offset, 0.5 + fall);
+        // (and the floor ends at x = 1: texels by its edge take points from split beams)
+        let (lo, hi) = (-0.5 + offset + fall + 2.0 * offset, (0.5 + fall).min(1.0));
         let (mut worst, mut checked) = (0f64, 0);
         for y in 0..h {
             for x in 0..w {

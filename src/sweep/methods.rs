@@ -15,6 +15,10 @@ pub enum Method {
     FixedTexels(f32),
     /// Two-pass with adaptive texels.
     Adaptive,
+    /// Two-pass with caustic wavefronts (fixed texels, the scene's size); the budget is the
+    /// vertex budget, and the indirect light and the lights wavefronts do not cover get 4
+    /// photons per vertex.
+    Wavefront,
     /// Plain raytracing: no lightmap.
     ForwardOnly,
     /// Light tracing (the reference integrator whose error is the common target).
@@ -29,6 +33,7 @@ impl Method {
         match self {
             Method::FixedTexels(size) => format!("two-pass (texel {:.2} mm)", size * 1000.0),
             Method::Adaptive => "two-pass (adaptive)".into(),
+            Method::Wavefront => "two-pass (wavefront)".into(),
             Method::ForwardOnly => "forward-only".into(),
             Method::LightTracing => "light tracing".into(),
             Method::PathTracing => "path tracing".into(),
@@ -37,13 +42,17 @@ impl Method {
 
     /// True for the two-pass curves.
     pub fn is_two_pass(&self) -> bool {
-        matches!(self, Method::FixedTexels(_) | Method::Adaptive)
+        matches!(
+            self,
+            Method::FixedTexels(_) | Method::Adaptive | Method::Wavefront
+        )
     }
 
     /// The budget of the curve's first run.
     pub fn first_budget(&self) -> u64 {
         match self {
             Method::FixedTexels(_) | Method::Adaptive => 10_000,
+            Method::Wavefront => 4096,
             Method::LightTracing => 100_000,
             Method::ForwardOnly | Method::PathTracing => 1,
         }
@@ -53,6 +62,7 @@ impl Method {
     pub fn unit(&self) -> &'static str {
         match self {
             Method::ForwardOnly | Method::PathTracing => "spp",
+            Method::Wavefront => "vertices",
             _ => "photons",
         }
     }
@@ -62,9 +72,16 @@ impl Method {
     pub fn render(&self, scene: &mut Scene, budget: u64, seed: u64) -> Result<(Image, usize)> {
         let none = &|| {};
         Ok(match self {
-            Method::FixedTexels(_) | Method::Adaptive => {
+            Method::FixedTexels(_) | Method::Adaptive | Method::Wavefront => {
+                let photons = match self {
+                    Method::Wavefront => {
+                        scene.light.wavefront = Some(budget);
+                        4 * budget
+                    }
+                    _ => budget,
+                };
                 let opts = LightPassOptions {
-                    photons: budget,
+                    photons,
                     seed,
                     shard: (0, 1),
                 };

@@ -221,8 +221,8 @@ pub fn run(
 }
 
 /// The curves to sweep, each with its own scene: two-pass at twice, once and half the scene's
-/// texel size (a size the texel budget coarsened onto one already planned is left out) and
-/// adaptive (on `base`, the scene as loaded); then, unless two-pass only, forward-only, light
+/// texel size (a size the texel budget coarsened onto one already planned is left out), with
+/// wavefronts on the scene's texels, and adaptive (on `base`, the scene as loaded); then, unless two-pass only, forward-only, light
 /// tracing and path tracing.
 fn plan(
     scene_at: &dyn Fn(Option<f32>) -> Result<Scene>,
@@ -235,6 +235,7 @@ fn plan(
     for texel in [2.0 * default_texel, default_texel, 0.5 * default_texel] {
         let mut s = scene_at(Some(texel))?;
         s.light.adaptive = None;
+        s.light.wavefront = None;
         let size = s.layout.texel_size;
         let swept =
             |m: &Method| matches!(m, Method::FixedTexels(t) if (t - size).abs() <= 0.01 * size);
@@ -248,7 +249,11 @@ fn plan(
         }
         plan.push((Method::FixedTexels(size), s));
     }
+    let mut wavefront = scene_at(None)?;
+    wavefront.light.adaptive = None;
+    plan.push((Method::Wavefront, wavefront));
     base.light.adaptive = Some(opts.adaptive);
+    base.light.wavefront = None;
     plan.push((Method::Adaptive, base));
     if !opts.two_pass_only {
         for m in [

@@ -88,8 +88,8 @@ pub struct AdaptiveArgs {
     /// Random photons for every light, as `[lightmap] wavefront = false`.
     #[arg(long)]
     pub no_wavefront: bool,
-    /// Most vertices the wavefronts may trace, half for the base grids and half for splits
-    /// where vertices disagree (implies --wavefront; default 1048576).
+    /// Vertex budget of the wavefronts: half go to the base grids, and splits where vertices
+    /// disagree add what they need, 3 levels at most (implies --wavefront; default 1048576).
     #[arg(long, value_name = "N", conflicts_with = "no_wavefront")]
     pub wavefront_vertices: Option<u64>,
 }

@@ -26,7 +26,7 @@ use rayon::prelude::*;
 use trace::{ABSORBED, CAPPED, DROPPED, ESCAPED, LOSSES, PRUNED, Tracer, Vertex};
 
 /// Levels a triangle of the base grid is split down to where its vertices disagree.
-pub const MAX_LEVELS: u32 = 5;
+pub const MAX_LEVELS: u32 = 3;
 /// Share of a triangle's flux its vertices may disagree on (branches not all three have)
 /// before it is split: smaller disagreements (faint branches crossing the pruning threshold
 /// or a boundary) go to points at once.

@@ -122,7 +122,7 @@ pub struct LightmapFile {
     pub indirect: bool,
     /// Caustic wavefronts instead of random photons for the lights they cover.
     pub wavefront: bool,
-    /// Most vertices the wavefronts of a run may trace.
+    /// Vertex budget of the wavefronts.
     pub wavefront_vertices: u64,
 }
 
