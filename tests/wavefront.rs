@@ -192,3 +192,103 @@ fn wavefronts_give_the_same_bytes_at_any_thread_count_and_their_shards_merge_exa
     }
     assert_eq!(merged, one.lightmap, "three shards merged");
 }
+
+/// Unpolarised Fresnel reflectance for light meeting a surface at `cos_i` going from index 1
+/// into index `n` (or out again at the refracted angle: the same value).
+fn fresnel(cos_i: f64, n: f64) -> f64 {
+    let sin_t = (1.0 - cos_i * cos_i).sqrt() / n;
+    let cos_t = (1.0 - sin_t * sin_t).sqrt();
+    let rs = ((cos_i - n * cos_t) / (cos_i + n * cos_t)).powi(2);
+    let rp = ((cos_t - n * cos_i) / (cos_t + n * cos_i)).powi(2);
+    0.5 * (rs + rp)
+}
+
+/// Share of the circle of radius `r` about the floor's centre that lies on the 2 x 2 m floor.
+fn on_floor(r: f64) -> f64 {
+    if r <= 1.0 {
+        1.0
+    } else if r >= 2f64.sqrt() {
+        0.0
+    } else {
+        1.0 - 4.0 / std::f64::consts::PI * (1.0 / r).acos()
+    }
+}
+
+#[test]
+fn a_ball_lens_under_a_parallel_beam_lands_the_flux_meridional_optics_predicts() {
+    // A glass ball (n = 1.5, radius 0.3 m, centre 0.8 m up) under a beam of 1 W/m^2 going
+    // straight down, every branch traced (threshold 0). An independent integrator follows a
+    // ray of impact parameter b in its meridional plane with circle geometry: the outer
+    // reflection (Fresnel R), and after refraction each internal reflection (R) with a
+    // refracted exit (1 - R) at every internal hit. Each exit going down lands at radius
+    // |x| on the floor, of which `on_floor` is on the 2 x 2 m quad; the flux is
+    // E 2 pi b db times the branch weight, summed over 400k steps of the entry angle.
+    // The floor's caustic flux from wavefronts must agree to 1e-3. Measured: 3.0e-4 at 2^18
+    // vertices, 6.2e-4 at 2^16 (the ball's rim, where the beams are split, sets it).
+    let n = 1.5f64;
+    let (radius, centre) = (0.3f64, 0.8f64);
+    let text = floor_scene(
+        0.05,
+        1 << 18,
+        "type = \"directional\"\ndirection = [0.0, -1.0, 0.0]\nirradiance = [1.0, 1.0, 1.0]",
+        "[materials.glass]\ntype = \"dielectric\"\nior = 1.5\n",
+        "[[shapes]]\ntype = \"sphere\"\nmaterial = \"glass\"\ncenter = [0.0, 0.8, 0.0]\nradius = 0.3\n",
+    )
+    .replace("[render]\n", "[render]\nthreshold = 0.0\n");
+    let s = scene(&text);
+    let opts = LightPassOptions {
+        photons: 1_000_000,
+        seed: 1,
+        shard: (0, 1),
+    };
+    let (lighting, ledger) = run(&s, &opts, &|| {}).unwrap();
+    let (inflow, outflow) = ledger.totals();
+    assert_eq!(inflow, outflow, "the ledger balances to the quantum");
+    let lm = &lighting.lightmap;
+    let got: f64 = lm.quanta.iter().map(|q| q[0] as f64).sum::<f64>() * lm.quantum[0]
+        / lm.photons as f64;
+    // where a 2D ray from p along d lands on the floor (y = 0), or None going up
+    let land = |p: [f64; 2], d: [f64; 2]| (d[1] < 0.0).then(|| (p[0] - p[1] / d[1] * d[0]).abs());
+    let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
+    let along = |a: [f64; 2], k: f64, b: [f64; 2]| [a[0] + k * b[0], a[1] + k * b[1]];
+    let reflect = |d: [f64; 2], m: [f64; 2]| along(d, -2.0 * dot(d, m), m);
+    // refraction by relative index eta through a normal m facing against d
+    let refract = |d: [f64; 2], m: [f64; 2], eta: f64| {
+        let cos = -dot(d, m);
+        let k = (1.0 - eta * eta * (1.0 - cos * cos)).max(0.0);
+        along([eta * d[0], eta * d[1]], eta * cos - k.sqrt(), m)
+    };
+    let c = [0.0, centre];
+    let normal = |p: [f64; 2]| [(p[0] - c[0]) / radius, (p[1] - c[1]) / radius];
+    let steps = 400_000;
+    let dtheta = std::f64::consts::FRAC_PI_2 / steps as f64;
+    let mut want = 0.0;
+    for i in 0..steps {
+        let theta = (i as f64 + 0.5) * dtheta; // entry angle: b = R sin theta
+        let b = radius * theta.sin();
+        let ring = 2.0 * std::f64::consts::PI * b * radius * theta.cos() * dtheta;
+        let r = fresnel(theta.cos(), n); // the same at every hit (the chords keep the angle)
+        let (mut p, d0) = ([b, centre + radius * theta.cos()], [0.0, -1.0]);
+        let mut sum = land(p, reflect(d0, normal(p))).map_or(0.0, |x| r * on_floor(x));
+        let mut d = refract(d0, normal(p), 1.0 / n);
+        let mut weight = 1.0 - r;
+        for _ in 0..64 {
+            p = along(p, -2.0 * dot([p[0] - c[0], p[1] - c[1]], d), d); // the chord's far end
+            let m = normal(p);
+            let len = dot(m, m).sqrt(); // keep the chords on the circle
+            let m = [m[0] / len, m[1] / len];
+            p = along(c, radius, m);
+            let out = refract(d, [-m[0], -m[1]], n);
+            sum += weight * (1.0 - r) * land(p, out).map_or(0.0, on_floor);
+            weight *= r;
+            d = reflect(d, m);
+            let len = dot(d, d).sqrt();
+            d = [d[0] / len, d[1] / len];
+        }
+        want += ring * sum;
+    }
+    assert!(
+        (got / want - 1.0).abs() < 1e-3,
+        "floor caustic flux {got:.6} W, meridional optics {want:.6} W"
+    );
+}
