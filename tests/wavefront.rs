@@ -292,3 +292,57 @@ fn a_ball_lens_under_a_parallel_beam_lands_the_flux_meridional_optics_predicts()
         "floor caustic flux {got:.6} W, meridional optics {want:.6} W"
     );
 }
+
+#[test]
+fn wavefronts_into_adaptive_texels_give_each_leaf_its_exact_irradiance() {
+    // The index-1 sphere again, with adaptive texels: a coarser wavefront's beams, as points,
+    // decide the trees, and the run's beams are spread over the leaves by exact coverage.
+    // Each leaf inside the footprint (its whole rect within 0.5 m of the centre) must hold
+    // I cos / r^2 averaged over its rect (8 x 8 midpoint rule), to 1e-3, whatever its size.
+    let text = floor_scene(
+        0.05,
+        1 << 20,
+        POINT_LIGHT,
+        "[materials.air]\ntype = \"dielectric\"\nior = 1.0\n",
+        "[[shapes]]\ntype = \"sphere\"\nmaterial = \"air\"\ncenter = [0.0, 1.0, 0.0]\nradius = 0.3\n",
+    )
+    .replace("[lightmap]\n", "[lightmap]\nadaptive = true\n");
+    let s = scene(&text);
+    let opts = LightPassOptions {
+        photons: 1_000_000,
+        seed: 1,
+        shard: (0, 1),
+    };
+    let (lighting, ledger) = run(&s, &opts, &|| {}).unwrap();
+    let (inflow, outflow) = ledger.totals();
+    assert_eq!(inflow, outflow, "the ledger balances to the quantum");
+    let layout = &lighting.layout;
+    let e = lighting.lightmap.irradiance(&layout.areas);
+    let (patch, _, _) = floor(layout);
+    let p = &layout.patches[patch];
+    let tree = p.tree.as_ref().expect("an adaptive floor");
+    let (w, h) = (tree.w, tree.h);
+    let (mut worst, mut checked, mut depths) = (0f64, 0, std::collections::BTreeSet::new());
+    for (i, cell) in tree.leaf_cells().iter().enumerate() {
+        let r = cell.rect(w, h); // u0, v0, u1, v1; z = -1 + 2u, x = -1 + 2v
+        let corners = [(r[0], r[1]), (r[2], r[1]), (r[0], r[3]), (r[2], r[3])];
+        if corners
+            .iter()
+            .any(|&(u, v)| ((2.0 * u - 1.0).powi(2) + (2.0 * v - 1.0).powi(2)).sqrt() > 0.5)
+        {
+            continue;
+        }
+        let mut want = 0.0;
+        for k in 0..64 {
+            let u = r[0] + (r[2] - r[0]) * ((k % 8) as f64 + 0.5) / 8.0;
+            let v = r[1] + (r[3] - r[1]) * ((k / 8) as f64 + 0.5) / 8.0;
+            let r2 = (2.0 * u - 1.0).powi(2) + 4.0 + (2.0 * v - 1.0).powi(2);
+            want += 2.0 / r2.sqrt() / r2 / 64.0;
+        }
+        worst = worst.max((e[p.first + i].x as f64 / want - 1.0).abs());
+        checked += 1;
+        depths.insert(cell.depth);
+    }
+    assert!(checked > 50, "{checked} leaves checked");
+    assert!(worst < 1e-3, "worst relative error {worst:.2e} over {checked} leaves of depths {depths:?}");
+}

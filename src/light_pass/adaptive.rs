@@ -1,7 +1,9 @@
-//! Adaptive lightmaps' light pass: a pilot of independent photons decides each patch's
-//! quadtree of texels (`lightmap::adaptive`), then the run's photons are shot into it.
+//! Adaptive lightmaps' light pass: a pilot of independent photons (and, where the scene has
+//! wavefronts, the beams of a coarser wavefront as points) decides each patch's quadtree of
+//! texels (`lightmap::adaptive`), then the run's photons and wavefronts are shot into it.
 
 use super::emission::Emission;
+use super::wavefront::Wavefronts;
 use super::tracer::{PhotonTracer, Texels};
 use super::{BATCH, Ledger, LightPassOptions, shard_batches};
 use crate::lightmap::adaptive::{self, Adaptive, PilotPoint};
@@ -34,7 +36,9 @@ pub(super) fn run_adaptive(
     adaptive: &Adaptive,
     batch_done: &(dyn Fn() + Sync),
 ) -> Result<(Lighting, Ledger), String> {
-    let emission = Emission::new(scene, !indirect, |_| false);
+    let wavefronts = (!indirect).then(|| Wavefronts::new(scene)).flatten();
+    let covered = |l: usize| wavefronts.as_ref().is_some_and(|w| w.covers(l));
+    let emission = Emission::new(scene, !indirect, covered);
     let tracer = PhotonTracer {
         scene,
         emission: &emission,
@@ -74,7 +78,11 @@ pub(super) fn run_adaptive(
             out
         })
         .collect();
-    let points = landed.concat();
+    let mut points = landed.concat();
+    if let Some(w) = &wavefronts {
+        let beams = w.pilot(layout, emission.quantum, &pilot);
+        points.extend(beams.into_iter().filter(|p| refinable[p.patch as usize]));
+    }
     let scale = opts.photons as f64 / pilot.photons.max(1) as f64;
     let trees = adaptive::trees(layout, &points, scale, adaptive)?;
     let layout = layout.refine(trees)?;
@@ -84,7 +92,10 @@ pub(super) fn run_adaptive(
         layout: &layout,
         ..tracer
     };
-    let ledger = tracer.shoot_into(&texels, opts, mine.clone(), batch_done);
+    let mut ledger = tracer.shoot_into(&texels, opts, mine.clone(), batch_done);
+    if let Some(w) = &wavefronts {
+        ledger = ledger.add(w.splat(&layout, &texels, emission.quantum, opts));
+    }
     let lightmap = texels.into_lightmap(scene.hash, emission.quantum, opts, mine);
     let layout = Arc::new(layout);
     Ok((Lighting { layout, lightmap }, ledger))

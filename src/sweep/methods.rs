@@ -15,9 +15,9 @@ pub enum Method {
     FixedTexels(f32),
     /// Two-pass with adaptive texels.
     Adaptive,
-    /// Two-pass with caustic wavefronts (fixed texels, the scene's size); the budget is the
-    /// vertex budget, and the indirect light and the lights wavefronts do not cover get 4
-    /// photons per vertex.
+    /// Two-pass with caustic wavefronts into adaptive texels; the budget is the vertex
+    /// budget, and the indirect light and the lights wavefronts do not cover get 4 photons
+    /// per vertex.
     Wavefront,
     /// Plain raytracing: no lightmap.
     ForwardOnly,

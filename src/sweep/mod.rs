@@ -222,7 +222,7 @@ pub fn run(
 
 /// The curves to sweep, each with its own scene: two-pass at twice, once and half the scene's
 /// texel size (a size the texel budget coarsened onto one already planned is left out), with
-/// wavefronts on the scene's texels, and adaptive (on `base`, the scene as loaded); then, unless two-pass only, forward-only, light
+/// wavefronts (adaptive texels), and adaptive (on `base`, the scene as loaded); then, unless two-pass only, forward-only, light
 /// tracing and path tracing.
 fn plan(
     scene_at: &dyn Fn(Option<f32>) -> Result<Scene>,
@@ -250,7 +250,7 @@ fn plan(
         plan.push((Method::FixedTexels(size), s));
     }
     let mut wavefront = scene_at(None)?;
-    wavefront.light.adaptive = None;
+    wavefront.light.adaptive = Some(opts.adaptive);
     plan.push((Method::Wavefront, wavefront));
     base.light.adaptive = Some(opts.adaptive);
     base.light.wavefront = None;

@@ -18,6 +18,7 @@ mod trace;
 use super::tracer::Texels;
 use super::{Ledger, LightPassOptions, shard_range};
 use crate::geometry::Sphere;
+use crate::lightmap::adaptive::PilotPoint;
 use crate::lightmap::{Layout, coverage};
 use crate::sampling::mix64;
 use crate::scene::Scene;
@@ -32,12 +33,22 @@ pub const MAX_LEVELS: u32 = 3;
 /// or a boundary) go to points at once.
 const SPLIT_SHARE: f64 = 1e-2;
 
-/// One wavefront: a light and the specular target it is aimed at, with its base grid.
+/// One wavefront: a light and the specular target it is aimed at.
 struct Source {
     light: usize,
     target: usize,
-    /// Cells per side of the base grid.
-    n: u64,
+    /// Its share of the vertex budget (by flux).
+    share: f64,
+}
+
+impl Source {
+    /// Cells per side of its base grid when the wavefronts may trace `vertices`: half the
+    /// budget goes to the base grids, the rest to the splits.
+    fn cells(&self, vertices: u64) -> u64 {
+        ((0.5 * vertices as f64 * self.share).sqrt() as u64)
+            .saturating_sub(1)
+            .max(1)
+    }
 }
 
 /// The wavefronts of a scene.
@@ -45,6 +56,16 @@ pub(super) struct Wavefronts<'a> {
     scene: &'a Scene,
     sources: Vec<Source>,
     world: Sphere,
+    /// The scene's vertex budget.
+    vertices: u64,
+}
+
+/// Where a wavefront run puts its flux: into texels, or (an adaptive lightmap's pilot) as
+/// points at the beams' centres.
+#[derive(Clone, Copy)]
+enum Sink<'a> {
+    Texels(&'a Texels),
+    Pilot,
 }
 
 /// What a wavefront run did.
@@ -72,10 +93,10 @@ impl WavefrontStats {
 impl<'a> Wavefronts<'a> {
     /// The wavefronts `scene` asks for (`scene.light.wavefront`), or None where it asks for
     /// none or none applies: they cover point, spot and directional lights in scenes without
-    /// dispersion or motion blur, into fixed texels (adaptive lightmaps keep random photons).
+    /// dispersion or motion blur.
     pub(super) fn new(scene: &'a Scene) -> Option<Self> {
         let vertices = scene.light.wavefront?;
-        if scene.spectral || scene.motion_blur || scene.light.adaptive.is_some() {
+        if scene.spectral || scene.motion_blur {
             return None;
         }
         let targets = &scene.targets;
@@ -103,17 +124,17 @@ impl<'a> Wavefronts<'a> {
         let total: f64 = pairs.iter().map(|p| p.2).sum();
         let sources = pairs
             .into_iter()
-            .map(|(light, target, f)| {
-                // half the budget for the base grids, by flux; the rest for the splits
-                let share = 0.5 * vertices as f64 * f / total;
-                let n = (share.sqrt() as u64).saturating_sub(1).max(1);
-                Source { light, target, n }
+            .map(|(light, target, f)| Source {
+                light,
+                target,
+                share: f / total,
             })
             .collect();
         Some(Wavefronts {
             scene,
             sources,
             world,
+            vertices,
         })
     }
 
@@ -132,6 +153,32 @@ impl<'a> Wavefronts<'a> {
         quantum: [f64; 3],
         opts: &LightPassOptions,
     ) -> Ledger {
+        let sink = Sink::Texels(texels);
+        self.trace(layout, sink, quantum, opts, self.vertices).0
+    }
+
+    /// An adaptive lightmap's pilot: the wavefronts at a quarter of the budget (at least
+    /// 4096 vertices) on `layout`, each beam a point at the centre of its landing triangle
+    /// with its flux (quanta of `quantum` for `opts.photons` photons, summed over channels).
+    pub(super) fn pilot(
+        &self,
+        layout: &Layout,
+        quantum: [f64; 3],
+        opts: &LightPassOptions,
+    ) -> Vec<PilotPoint> {
+        let vertices = (self.vertices / 4).max(4096);
+        self.trace(layout, Sink::Pilot, quantum, opts, vertices).1
+    }
+
+    /// `splat` or `pilot` at a budget of `vertices`.
+    fn trace(
+        &self,
+        layout: &Layout,
+        sink: Sink,
+        quantum: [f64; 3],
+        opts: &LightPassOptions,
+        vertices: u64,
+    ) -> (Ledger, Vec<PilotPoint>) {
         let run = Run {
             scene: self.scene,
             tracer: Tracer {
@@ -139,21 +186,23 @@ impl<'a> Wavefronts<'a> {
                 layout,
             },
             layout,
-            texels,
+            sink,
             scale: [0, 1, 2].map(|c| opts.photons as f64 / quantum[c]),
             world: &self.world,
         };
         let mut ledger = Ledger::default();
         let mut stats = WavefrontStats::default();
+        let mut points = Vec::new();
         for (k, s) in self.sources.iter().enumerate() {
-            let rows = shard_range(s.n, opts.shard);
+            let cells = s.cells(vertices);
+            let rows = shard_range(cells, opts.shard);
             let (r0, r1) = (rows.start, rows.end);
             if r0 >= r1 {
                 continue;
             }
-            let n = s.n as f64;
+            let n = cells as f64;
             let row = |j: u64| -> Vec<Vertex> {
-                (0..=s.n)
+                (0..=cells)
                     .into_par_iter()
                     .map(|i| run.vertex(s, k, (i as f64 / n, j as f64 / n)))
                     .collect()
@@ -163,30 +212,33 @@ impl<'a> Wavefronts<'a> {
             for j in r0..r1 {
                 let upper = row(j + 1);
                 stats.vertices += upper.len() as u64;
-                let (l, st) = (0..s.n as usize)
+                let (l, st, pts) = (0..cells as usize)
                     .into_par_iter()
                     .map(|i| {
                         let (x0, x1) = (i as f64 / n, (i + 1) as f64 / n);
                         let (y0, y1) = (j as f64 / n, (j + 1) as f64 / n);
                         let (a, b, c, d) = (&lower[i], &lower[i + 1], &upper[i + 1], &upper[i]);
-                        let mut ledger = Ledger::default();
-                        let mut st = WavefrontStats::default();
+                        let mut out = Out::default();
                         let p = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
-                        run.triangle(s, k, [p[0], p[1], p[2]], [a, b, c], 0, &mut ledger, &mut st);
-                        run.triangle(s, k, [p[0], p[2], p[3]], [a, c, d], 0, &mut ledger, &mut st);
-                        (ledger, st)
+                        run.triangle(s, k, [p[0], p[1], p[2]], [a, b, c], 0, &mut out);
+                        run.triangle(s, k, [p[0], p[2], p[3]], [a, c, d], 0, &mut out);
+                        (out.ledger, out.stats, out.points)
                     })
                     .reduce(
-                        || (Ledger::default(), WavefrontStats::default()),
-                        |a, b| (a.0.add(b.0), a.1.add(b.1)),
+                        || (Ledger::default(), WavefrontStats::default(), Vec::new()),
+                        |mut a, b| {
+                            a.2.extend(b.2);
+                            (a.0.add(b.0), a.1.add(b.1), a.2)
+                        },
                     );
                 ledger = ledger.add(l);
                 stats = stats.add(st);
+                points.extend(pts);
                 lower = upper;
             }
         }
         ledger.wavefront = stats;
-        ledger
+        (ledger, points)
     }
 }
 
@@ -195,7 +247,7 @@ struct Run<'a> {
     scene: &'a Scene,
     tracer: Tracer<'a>,
     layout: &'a Layout,
-    texels: &'a Texels,
+    sink: Sink<'a>,
     /// Quanta per watt of flux density per unit square area, per channel (the lightmap's N
     /// over its quantum).
     scale: [f64; 3],
@@ -223,7 +275,6 @@ impl Run<'_> {
 
     /// Deposits the triangle `p` of the emission square whose vertices are `v`, split down
     /// to `MAX_LEVELS` where they disagree.
-    #[allow(clippy::too_many_arguments)]
     fn triangle(
         &self,
         s: &Source,
@@ -231,15 +282,14 @@ impl Run<'_> {
         p: [(f64, f64); 3],
         v: [&Vertex; 3],
         level: u32,
-        ledger: &mut Ledger,
-        stats: &mut WavefrontStats,
+        out: &mut Out,
     ) {
         let agree = v[0].agrees(v[1]) && v[0].agrees(v[2]);
         if !agree && level < MAX_LEVELS && disagreement(v) > SPLIT_SHARE {
             let mid = |a: (f64, f64), b: (f64, f64)| (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1));
             let m = [mid(p[0], p[1]), mid(p[1], p[2]), mid(p[2], p[0])];
             let mv = m.map(|at| self.vertex(s, k, at));
-            stats.vertices += 3;
+            out.stats.vertices += 3;
             let children = [
                 ([p[0], m[0], m[2]], [v[0], &mv[0], &mv[2]]),
                 ([m[0], p[1], m[1]], [&mv[0], v[1], &mv[1]]),
@@ -247,16 +297,16 @@ impl Run<'_> {
                 ([m[0], m[1], m[2]], [&mv[0], &mv[1], &mv[2]]),
             ];
             for (cp, cv) in children {
-                self.triangle(s, k, cp, cv, level + 1, ledger, stats);
+                self.triangle(s, k, cp, cv, level + 1, out);
             }
             return;
         }
         if agree {
-            stats.beams += 1;
+            out.stats.beams += 1;
         } else {
-            stats.mixed += 1;
+            out.stats.mixed += 1;
         }
-        self.deposit(&self.scene.lights[s.light], v, ledger);
+        self.deposit(&self.scene.lights[s.light], v, out);
     }
 
     /// Hands out the flux of the triangle whose vertices are `v` (on `light`'s wavefront):
@@ -264,7 +314,8 @@ impl Run<'_> {
     /// the ledger's losses. Each piece is rounded to quanta on its own and booked as it is
     /// handed out, so the ledger balances exactly (the rounding moves less than a quantum,
     /// 2^-30 of a photon's flux, per piece).
-    fn deposit(&self, light: &crate::scene::Light, v: [&Vertex; 3], ledger: &mut Ledger) {
+    fn deposit(&self, light: &crate::scene::Light, v: [&Vertex; 3], out: &mut Out) {
+        let ledger = &mut out.ledger;
         let measure = light.wavefront_measure(v[0].at, v[1].at, v[2].at);
         // quanta per unit of a vertex's flux density: a third of the triangle each
         let k: [f64; 3] = self.scale.map(|s| s * measure / 3.0);
@@ -297,6 +348,20 @@ impl Run<'_> {
                             let ls = [l, a, b];
                             let flux = l.flux + a.flux + b.flux;
                             let tri = ls.map(|l| (l.u as f64, l.v as f64));
+                            if let Sink::Pilot = self.sink {
+                                let q = quanta(flux, 1.0);
+                                let centre = |f: fn(&(f64, f64)) -> f64| {
+                                    (tri.iter().map(f).sum::<f64>() / 3.0) as f32
+                                };
+                                out.points.push(PilotPoint {
+                                    patch: l.patch as u32,
+                                    u: centre(|t| t.0),
+                                    v: centre(|t| t.1),
+                                    flux: q.iter().sum(),
+                                });
+                                book(&mut ledger.deposited, &mut ledger.emitted, q);
+                                continue;
+                            }
                             let covered = coverage::cover(self.layout, l.patch, tri, pieces);
                             let total: f64 = pieces.iter().map(|p| p.1).sum();
                             if !covered || total.is_nan() || total <= 1e-24 {
@@ -311,7 +376,9 @@ impl Run<'_> {
                             let total: f64 = pieces.iter().map(|p| p.1).sum();
                             for &(texel, area) in pieces.iter() {
                                 let q = quanta(flux, area / total);
-                                self.texels.deposit(texel, q);
+                                if let Sink::Texels(texels) = self.sink {
+                                    texels.deposit(texel, q);
+                                }
                                 book(&mut ledger.deposited, &mut ledger.emitted, q);
                             }
                         }
@@ -319,8 +386,16 @@ impl Run<'_> {
                         // a branch not all three have: at its own landing, a third
                         _ => {
                             let q = quanta(l.flux, 1.0);
-                            self.texels
-                                .deposit(self.layout.texel(l.patch, l.local, l.u, l.v), q);
+                            match self.sink {
+                                Sink::Texels(texels) => texels
+                                    .deposit(self.layout.texel(l.patch, l.local, l.u, l.v), q),
+                                Sink::Pilot => out.points.push(PilotPoint {
+                                    patch: l.patch as u32,
+                                    u: l.u,
+                                    v: l.v,
+                                    flux: q.iter().sum(),
+                                }),
+                            }
                             book(&mut ledger.deposited, &mut ledger.emitted, q);
                         }
                     }
@@ -328,6 +403,14 @@ impl Run<'_> {
             }
         });
     }
+}
+
+/// What one cell's triangles handed out.
+#[derive(Default)]
+struct Out {
+    ledger: Ledger,
+    stats: WavefrontStats,
+    points: Vec<PilotPoint>,
 }
 
 thread_local! {
