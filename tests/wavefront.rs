@@ -245,8 +245,8 @@ fn a_ball_lens_under_a_parallel_beam_lands_the_flux_meridional_optics_predicts()
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow, "the ledger balances to the quantum");
     let lm = &lighting.lightmap;
-    let got: f64 = lm.quanta.iter().map(|q| q[0] as f64).sum::<f64>() * lm.quantum[0]
-        / lm.photons as f64;
+    let got: f64 =
+        lm.quanta.iter().map(|q| q[0] as f64).sum::<f64>() * lm.quantum[0] / lm.photons as f64;
     // where a 2D ray from p along d lands on the floor (y = 0), or None going up
     let land = |p: [f64; 2], d: [f64; 2]| (d[1] < 0.0).then(|| (p[0] - p[1] / d[1] * d[0]).abs());
     let dot = |a: [f64; 2], b: [f64; 2]| a[0] * b[0] + a[1] * b[1];
@@ -344,5 +344,8 @@ fn wavefronts_into_adaptive_texels_give_each_leaf_its_exact_irradiance() {
         depths.insert(cell.depth);
     }
     assert!(checked > 50, "{checked} leaves checked");
-    assert!(worst < 1e-3, "worst relative error {worst:.2e} over {checked} leaves of depths {depths:?}");
+    assert!(
+        worst < 1e-3,
+        "worst relative error {worst:.2e} over {checked} leaves of depths {depths:?}"
+    );
 }

@@ -3,8 +3,8 @@
 //! texels (`lightmap::adaptive`), then the run's photons and wavefronts are shot into it.
 
 use super::emission::Emission;
-use super::wavefront::Wavefronts;
 use super::tracer::{PhotonTracer, Texels};
+use super::wavefront::Wavefronts;
 use super::{BATCH, Ledger, LightPassOptions, shard_batches};
 use crate::lightmap::adaptive::{self, Adaptive, PilotPoint};
 use crate::lightmap::{Layout, Lighting};

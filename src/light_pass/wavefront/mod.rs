@@ -32,9 +32,16 @@ pub const MAX_LEVELS: u32 = 3;
 /// before it is split: smaller disagreements (faint branches crossing the pruning threshold
 /// or a boundary) go to points at once.
 const SPLIT_SHARE: f64 = 1e-2;
+/// How far (in finest texels of the landing patch) a vertex's landing may stray from the
+/// midpoint of its neighbours' before the triangles there are split.
+const BEND: f64 = 2.0;
+/// Share of a vertex's landed flux a branch needs for its bending to count.
+const BEND_SHARE: f64 = 1e-2;
 
 /// One wavefront: a light and the specular target it is aimed at.
 struct Source {
+    /// Its place among the scene's wavefronts (it starts its branches' signatures).
+    index: usize,
     light: usize,
     target: usize,
     /// Its share of the vertex budget (by flux).
@@ -124,7 +131,9 @@ impl<'a> Wavefronts<'a> {
         let total: f64 = pairs.iter().map(|p| p.2).sum();
         let sources = pairs
             .into_iter()
-            .map(|(light, target, f)| Source {
+            .enumerate()
+            .map(|(index, (light, target, f))| Source {
+                index,
                 light,
                 target,
                 share: f / total,
@@ -193,7 +202,7 @@ impl<'a> Wavefronts<'a> {
         let mut ledger = Ledger::default();
         let mut stats = WavefrontStats::default();
         let mut points = Vec::new();
-        for (k, s) in self.sources.iter().enumerate() {
+        for s in &self.sources {
             let cells = s.cells(vertices);
             let rows = shard_range(cells, opts.shard);
             let (r0, r1) = (rows.start, rows.end);
@@ -204,14 +213,30 @@ impl<'a> Wavefronts<'a> {
             let row = |j: u64| -> Vec<Vertex> {
                 (0..=cells)
                     .into_par_iter()
-                    .map(|i| run.vertex(s, k, (i as f64 / n, j as f64 / n)))
+                    .map(|i| run.vertex(s, (i as f64 / n, j as f64 / n)))
                     .collect()
             };
             let mut lower = row(r0);
             stats.vertices += lower.len() as u64;
+            // the row before the shard's first, so that every shard judges bends alike
+            let mut below: Option<Vec<Vertex>> = (r0 > 0).then(|| row(r0 - 1));
             for j in r0..r1 {
                 let upper = row(j + 1);
                 stats.vertices += upper.len() as u64;
+                // where the landing map bends at this row's vertices, from their neighbours
+                // along the row and across it
+                let bends: Vec<bool> = (0..=cells as usize)
+                    .into_par_iter()
+                    .map(|i| {
+                        let along = i > 0
+                            && i < cells as usize
+                            && run.bends(&lower[i - 1], &lower[i + 1], &lower[i]);
+                        let across = below
+                            .as_ref()
+                            .is_some_and(|b| run.bends(&b[i], &upper[i], &lower[i]));
+                        along || across
+                    })
+                    .collect();
                 let (l, st, pts) = (0..cells as usize)
                     .into_par_iter()
                     .map(|i| {
@@ -220,8 +245,9 @@ impl<'a> Wavefronts<'a> {
                         let (a, b, c, d) = (&lower[i], &lower[i + 1], &upper[i + 1], &upper[i]);
                         let mut out = Out::default();
                         let p = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
-                        run.triangle(s, k, [p[0], p[1], p[2]], [a, b, c], 0, &mut out);
-                        run.triangle(s, k, [p[0], p[2], p[3]], [a, c, d], 0, &mut out);
+                        let bent = bends[i] || bends[i + 1];
+                        run.triangle(s, [p[0], p[1], p[2]], [a, b, c], 0, bent, &mut out);
+                        run.triangle(s, [p[0], p[2], p[3]], [a, c, d], 0, bent, &mut out);
                         (out.ledger, out.stats, out.points)
                     })
                     .reduce(
@@ -234,7 +260,7 @@ impl<'a> Wavefronts<'a> {
                 ledger = ledger.add(l);
                 stats = stats.add(st);
                 points.extend(pts);
-                lower = upper;
+                below = Some(std::mem::replace(&mut lower, upper));
             }
         }
         ledger.wavefront = stats;
@@ -255,8 +281,8 @@ struct Run<'a> {
 }
 
 impl Run<'_> {
-    /// The traced vertex at (u, v) of source `k`'s emission square.
-    fn vertex(&self, s: &Source, k: usize, at: (f64, f64)) -> Vertex {
+    /// The traced vertex at (u, v) of source `s`'s emission square.
+    fn vertex(&self, s: &Source, at: (f64, f64)) -> Vertex {
         let light = &self.scene.lights[s.light];
         let Some(point) = light.wavefront_point(&self.scene.targets, s.target, self.world, at)
         else {
@@ -264,7 +290,7 @@ impl Run<'_> {
         };
         let mut vertex = match point.ray {
             Some((ray, flux, m)) => {
-                let sig = mix64((k as u64) << 8 | m.min(255) as u64);
+                let sig = mix64((s.index as u64) << 8 | m.min(255) as u64);
                 self.tracer.vertex(ray, DVec3::from_array(flux), sig)
             }
             None => Vertex::default(),
@@ -273,23 +299,63 @@ impl Run<'_> {
         vertex
     }
 
+    /// Whether a branch that vertices `a` and `b` share lands, at the vertex `m` halfway
+    /// between them, further from the midpoint of their landings than `BEND` of its patch's
+    /// finest texel: the map from the emission square to the patch bends there (toward a
+    /// focus or a fold), and uniform beams would blur it. Faint branches (under `BEND_SHARE`
+    /// of the vertex's landed flux) do not count.
+    fn bends(&self, a: &Vertex, b: &Vertex, m: &Vertex) -> bool {
+        let landed: f64 = m.landings.iter().map(|l| l.flux.max_element()).sum();
+        m.landings.iter().any(|l| {
+            let (Some(x), Some(y)) = (a.find(l.sig), b.find(l.sig)) else {
+                return false;
+            };
+            let du = l.u as f64 - 0.5 * (x.u as f64 + y.u as f64);
+            let dv = l.v as f64 - 0.5 * (x.v as f64 + y.v as f64);
+            l.flux.max_element() > BEND_SHARE * landed
+                && du.hypot(dv) > BEND * self.finest_texel(l.patch)
+        })
+    }
+
+    /// The side (in the patch's (u, v)) of patch `patch`'s finest texels: its grid's, or an
+    /// adaptive tree's at `FINER` levels below it.
+    fn finest_texel(&self, patch: usize) -> f64 {
+        let p = &self.layout.patches[patch];
+        let n = match p.mapping {
+            crate::lightmap::Mapping::Grid { w, h } => w.max(h),
+            crate::lightmap::Mapping::CubeFace { n }
+            | crate::lightmap::Mapping::Triangles { n, .. } => n,
+        };
+        let finer = if p.tree.is_some() {
+            1 << crate::lightmap::FINER
+        } else {
+            1
+        };
+        1.0 / (n as f64 * finer as f64)
+    }
+
     /// Deposits the triangle `p` of the emission square whose vertices are `v`, split down
-    /// to `MAX_LEVELS` where they disagree.
+    /// to `MAX_LEVELS` where they disagree or where the landing map bends (`bent`, from the
+    /// vertices around it).
     fn triangle(
         &self,
         s: &Source,
-        k: usize,
         p: [(f64, f64); 3],
         v: [&Vertex; 3],
         level: u32,
+        bent: bool,
         out: &mut Out,
     ) {
         let agree = v[0].agrees(v[1]) && v[0].agrees(v[2]);
-        if !agree && level < MAX_LEVELS && disagreement(v) > SPLIT_SHARE {
+        let split = bent || (!agree && disagreement(v) > SPLIT_SHARE);
+        if split && level < MAX_LEVELS {
             let mid = |a: (f64, f64), b: (f64, f64)| (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1));
             let m = [mid(p[0], p[1]), mid(p[1], p[2]), mid(p[2], p[0])];
-            let mv = m.map(|at| self.vertex(s, k, at));
+            let mv = m.map(|at| self.vertex(s, at));
             out.stats.vertices += 3;
+            let bent = self.bends(v[0], v[1], &mv[0])
+                || self.bends(v[1], v[2], &mv[1])
+                || self.bends(v[2], v[0], &mv[2]);
             let children = [
                 ([p[0], m[0], m[2]], [v[0], &mv[0], &mv[2]]),
                 ([m[0], p[1], m[1]], [&mv[0], v[1], &mv[1]]),
@@ -297,7 +363,7 @@ impl Run<'_> {
                 ([m[0], m[1], m[2]], [&mv[0], &mv[1], &mv[2]]),
             ];
             for (cp, cv) in children {
-                self.triangle(s, k, cp, cv, level + 1, out);
+                self.triangle(s, cp, cv, level + 1, bent, out);
             }
             return;
         }
@@ -387,8 +453,9 @@ impl Run<'_> {
                         _ => {
                             let q = quanta(l.flux, 1.0);
                             match self.sink {
-                                Sink::Texels(texels) => texels
-                                    .deposit(self.layout.texel(l.patch, l.local, l.u, l.v), q),
+                                Sink::Texels(texels) => {
+                                    texels.deposit(self.layout.texel(l.patch, l.local, l.u, l.v), q)
+                                }
                                 Sink::Pilot => out.points.push(PilotPoint {
                                     patch: l.patch as u32,
                                     u: l.u,
