@@ -95,13 +95,32 @@ pub fn cover(
     v[..3].copy_from_slice(&tri);
     let poly = Polygon { v, n: 3 }.within([0.0, 0.0, 1.0, 1.0]);
     if let Some(tree) = &p.tree {
-        tree.visit(|rect, leaf| {
-            let piece = poly.within(rect);
-            match leaf {
-                Some(l) if piece.n > 0 => out.push((p.first + l, piece.area())),
-                _ => {}
+        if poly.n == 0 {
+            return true;
+        }
+        // most beams lie in one leaf; else nodes are passed over by bounds, and only the
+        // leaves the bounds meet are clipped
+        let b = poly.bounds();
+        let centre = (0.5 * (b[0] + b[2]) as f32, 0.5 * (b[1] + b[3]) as f32);
+        let (leaf, r) = tree.leaf_rect(centre.0, centre.1);
+        if b[0] >= r[0] && b[2] <= r[2] && b[1] >= r[1] && b[3] <= r[3] {
+            out.push((p.first + leaf, poly.area()));
+            return true;
+        }
+        tree.visit(|r, leaf| {
+            let meets = b[0] < r[2] && b[2] > r[0] && b[1] < r[3] && b[3] > r[1];
+            if let (true, Some(l)) = (meets, leaf) {
+                let inside = b[0] >= r[0] && b[2] <= r[2] && b[1] >= r[1] && b[3] <= r[3];
+                let area = if inside {
+                    poly.area()
+                } else {
+                    poly.within(r).area()
+                };
+                if area > 0.0 {
+                    out.push((p.first + l, area));
+                }
             }
-            piece.n > 0
+            meets
         });
         return true;
     }

@@ -57,10 +57,12 @@ impl Cell {
 
     /// Its (u0, v0, u1, v1) rectangle in a tree with `w` x `h` roots.
     pub fn rect(self, w: u32, h: u32) -> [f64; 4] {
-        let (sx, sy) = (
-            (w as f64) * 2f64.powi(self.depth as i32),
-            (h as f64) * 2f64.powi(self.depth as i32),
-        );
+        // 2^depth without powi's call (a hostile file's tree may be deeper than 63 levels)
+        let scale = match self.depth {
+            0..=62 => (1u64 << self.depth) as f64,
+            d => 2f64.powi(d as i32),
+        };
+        let (sx, sy) = (w as f64 * scale, h as f64 * scale);
         [
             self.x as f64 / sx,
             self.y as f64 / sy,
@@ -195,6 +197,14 @@ impl Quadtree {
     pub fn locate(&self, u: f32, v: f32) -> (usize, u32) {
         let (node, depth) = self.descend(u, v);
         ((self.nodes[node] & !LEAF) as usize, depth)
+    }
+
+    /// The leaf holding (u, v) (clamped into the patch) and its rect (u0, v0, u1, v1).
+    #[inline]
+    pub fn leaf_rect(&self, u: f32, v: f32) -> (usize, [f64; 4]) {
+        let (leaf, depth) = self.locate(u, v);
+        let (x, y) = self.level_cell(u, v, depth);
+        (leaf, Cell { depth, x, y }.rect(self.w, self.h))
     }
 
     /// The leaf node holding (u, v) and its level.

@@ -26,6 +26,8 @@ use glam::DVec3;
 use rayon::prelude::*;
 use trace::{ABSORBED, CAPPED, DROPPED, ESCAPED, LOSSES, PRUNED, Tracer, Vertex};
 
+/// Rows of base cells traced and deposited together (one parallel step each).
+const BAND: u64 = 16;
 /// Levels a triangle of the base grid is split down to where its vertices disagree.
 pub const MAX_LEVELS: u32 = 3;
 /// Share of a triangle's flux its vertices may disagree on (branches not all three have)
@@ -210,42 +212,50 @@ impl<'a> Wavefronts<'a> {
                 continue;
             }
             let n = cells as f64;
-            let row = |j: u64| -> Vec<Vertex> {
-                (0..=cells)
+            let width = cells + 1;
+            // vertex rows `js`, traced in parallel
+            let trace_rows = |js: std::ops::Range<u64>| -> Vec<Vec<Vertex>> {
+                let flat: Vec<Vertex> = (js.start * width..js.end * width)
                     .into_par_iter()
-                    .map(|i| run.vertex(s, (i as f64 / n, j as f64 / n)))
-                    .collect()
-            };
-            let mut lower = row(r0);
-            stats.vertices += lower.len() as u64;
-            // the row before the shard's first, so that every shard judges bends alike
-            let mut below: Option<Vec<Vertex>> = (r0 > 0).then(|| row(r0 - 1));
-            for j in r0..r1 {
-                let upper = row(j + 1);
-                stats.vertices += upper.len() as u64;
-                // where the landing map bends at this row's vertices, from their neighbours
-                // along the row and across it
-                let bends: Vec<bool> = (0..=cells as usize)
-                    .into_par_iter()
-                    .map(|i| {
-                        let along = i > 0
-                            && i < cells as usize
-                            && run.bends(&lower[i - 1], &lower[i + 1], &lower[i]);
-                        let across = below
-                            .as_ref()
-                            .is_some_and(|b| run.bends(&b[i], &upper[i], &lower[i]));
-                        along || across
-                    })
+                    .map(|k| run.vertex(s, ((k % width) as f64 / n, (k / width) as f64 / n)))
                     .collect();
-                let (l, st, pts) = (0..cells as usize)
+                let mut rows = Vec::new();
+                let mut flat = flat.into_iter();
+                for _ in js {
+                    rows.push(flat.by_ref().take(width as usize).collect());
+                }
+                rows
+            };
+            // rows `base..`: from the row before the shard's first (so that every shard
+            // judges bends alike), in bands of `BAND` rows of cells
+            let mut base = r0.saturating_sub(1);
+            let mut rows = trace_rows(base..r0 + 1);
+            stats.vertices += rows.len() as u64 * width;
+            for start in (r0..r1).step_by(BAND as usize) {
+                let end = (start + BAND).min(r1);
+                let more = trace_rows(base + rows.len() as u64..end + 1);
+                stats.vertices += more.len() as u64 * width;
+                rows.extend(more);
+                let at = |j: u64| &rows[(j - base) as usize];
+                // where the landing map bends at vertex (i, j), from its neighbours along
+                // the row and across it
+                let bent = |i: usize, j: u64| {
+                    let along = i > 0
+                        && i < cells as usize
+                        && run.bends(&at(j)[i - 1], &at(j)[i + 1], &at(j)[i]);
+                    along || (j > 0 && run.bends(&at(j - 1)[i], &at(j + 1)[i], &at(j)[i]))
+                };
+                let (l, st, pts) = (0..(end - start) * cells)
                     .into_par_iter()
-                    .map(|i| {
+                    .map(|k| {
+                        let (i, j) = ((k % cells) as usize, start + k / cells);
                         let (x0, x1) = (i as f64 / n, (i + 1) as f64 / n);
                         let (y0, y1) = (j as f64 / n, (j + 1) as f64 / n);
+                        let (lower, upper) = (at(j), at(j + 1));
                         let (a, b, c, d) = (&lower[i], &lower[i + 1], &upper[i + 1], &upper[i]);
                         let mut out = Out::default();
                         let p = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
-                        let bent = bends[i] || bends[i + 1];
+                        let bent = bent(i, j) || bent(i + 1, j);
                         run.triangle(s, [p[0], p[1], p[2]], [a, b, c], 0, bent, &mut out);
                         run.triangle(s, [p[0], p[2], p[3]], [a, c, d], 0, bent, &mut out);
                         (out.ledger, out.stats, out.points)
@@ -260,7 +270,10 @@ impl<'a> Wavefronts<'a> {
                 ledger = ledger.add(l);
                 stats = stats.add(st);
                 points.extend(pts);
-                below = Some(std::mem::replace(&mut lower, upper));
+                // the next band needs rows from its first's predecessor on
+                let keep = end - 1;
+                rows.drain(..(keep - base) as usize);
+                base = keep;
             }
         }
         ledger.wavefront = stats;
