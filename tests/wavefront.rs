@@ -18,9 +18,9 @@ fn floor_scene(texel: f64, vertices: u64, light: &str, materials: &str, shapes: 
 const POINT_LIGHT: &str =
     "type = \"point\"\nposition = [0.0, 2.0, 0.0]\nintensity = [1.0, 1.0, 1.0]";
 
-/// The caustic lightmap of `text` with 1M photons' normalisation: the floor's irradiance per
-/// texel (row-major, x along v), its texels per side, and the ledger.
-fn floor_caustic(text: &str) -> (Vec<f64>, u32, u32) {
+/// The caustic lighting of `text` with 1M photons' normalisation, its ledger checked to
+/// balance to the quantum.
+fn shoot_balanced(text: &str) -> arvo::lightmap::Lighting {
     let s = scene(text);
     let opts = LightPassOptions {
         photons: 1_000_000,
@@ -30,6 +30,13 @@ fn floor_caustic(text: &str) -> (Vec<f64>, u32, u32) {
     let (lighting, ledger) = run(&s, &opts, &|| {}).unwrap();
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow, "the ledger balances to the quantum");
+    lighting
+}
+
+/// The caustic lightmap of `text` with 1M photons' normalisation: the floor's irradiance per
+/// texel (row-major, x along v), its texels per side, and the ledger.
+fn floor_caustic(text: &str) -> (Vec<f64>, u32, u32) {
+    let lighting = shoot_balanced(text);
     let layout = &lighting.layout;
     let e = lighting.lightmap.irradiance(&layout.areas);
     let (patch, w, h) = floor(layout);
@@ -235,15 +242,7 @@ fn a_ball_lens_under_a_parallel_beam_lands_the_flux_meridional_optics_predicts()
         "[[shapes]]\ntype = \"sphere\"\nmaterial = \"glass\"\ncenter = [0.0, 0.8, 0.0]\nradius = 0.3\n",
     )
     .replace("[render]\n", "[render]\nthreshold = 0.0\n");
-    let s = scene(&text);
-    let opts = LightPassOptions {
-        photons: 1_000_000,
-        seed: 1,
-        shard: (0, 1),
-    };
-    let (lighting, ledger) = run(&s, &opts, &|| {}).unwrap();
-    let (inflow, outflow) = ledger.totals();
-    assert_eq!(inflow, outflow, "the ledger balances to the quantum");
+    let lighting = shoot_balanced(&text);
     let lm = &lighting.lightmap;
     let got: f64 =
         lm.quanta.iter().map(|q| q[0] as f64).sum::<f64>() * lm.quantum[0] / lm.photons as f64;
@@ -307,15 +306,7 @@ fn wavefronts_into_adaptive_texels_give_each_leaf_its_exact_irradiance() {
         "[[shapes]]\ntype = \"sphere\"\nmaterial = \"air\"\ncenter = [0.0, 1.0, 0.0]\nradius = 0.3\n",
     )
     .replace("[lightmap]\n", "[lightmap]\nadaptive = true\n");
-    let s = scene(&text);
-    let opts = LightPassOptions {
-        photons: 1_000_000,
-        seed: 1,
-        shard: (0, 1),
-    };
-    let (lighting, ledger) = run(&s, &opts, &|| {}).unwrap();
-    let (inflow, outflow) = ledger.totals();
-    assert_eq!(inflow, outflow, "the ledger balances to the quantum");
+    let lighting = shoot_balanced(&text);
     let layout = &lighting.layout;
     let e = lighting.lightmap.irradiance(&layout.areas);
     let (patch, _, _) = floor(layout);

@@ -125,15 +125,11 @@ impl Light {
             let (axis, (t1, t2)) = (axis.as_dvec3(), frame(axis));
             let dir = (axis + (x * t1 + y * t2) * tan_max).normalize();
             let inside = 1.0 - axis.dot(dir) <= omc * (1.0 + 1e-9);
-            let m = targets
-                .iter()
-                .filter(|s| {
-                    let (a, omc) = cone(position, s);
-                    1.0 - a.as_dvec3().dot(dir) <= omc * (1.0 + 1e-6) + 1e-12
-                })
-                .count()
-                .max(1);
-            Some((dir, inside, m))
+            Some((
+                dir,
+                inside,
+                cones_covering(position, targets, dir.as_vec3a()),
+            ))
         };
         let scale = |v: Vec3A, k: f64| [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k];
         match *self {
@@ -171,14 +167,7 @@ impl Light {
                 let r = t.radius as f64;
                 let at = t.center.as_dvec3() + (x * t1 + y * t2) * r;
                 let p = at.as_vec3a();
-                let m = targets
-                    .iter()
-                    .filter(|s| {
-                        let v = p - s.center;
-                        (v - v.dot(direction) * direction).length() <= s.radius * (1.0 + 1e-6)
-                    })
-                    .count()
-                    .max(1);
+                let m = discs_covering(targets, direction, p);
                 let back = (p - world.center).dot(direction) + world.radius;
                 let ray = Ray::new(p - direction * back.max(0.0), direction, 0.0, f32::INFINITY);
                 Some(WavefrontPoint {
@@ -320,15 +309,34 @@ fn sample_cones(x: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec
         ),
     )
     .normalize();
-    let m = targets
+    let m = cones_covering(x, targets, dir);
+    Some((dir, 2.0 * PI * total / m as f64))
+}
+
+/// How many of the cones from `x` toward `targets` contain the unit direction `dir` (at
+/// least 1: the one it was drawn from).
+fn cones_covering(x: Vec3A, targets: &[Sphere], dir: Vec3A) -> usize {
+    targets
         .iter()
         .filter(|t| {
             let (a, omc) = cone(x, t);
             1.0 - a.dot(dir) as f64 <= omc * (1.0 + 1e-6) + 1e-12
         })
         .count()
-        .max(1);
-    Some((dir, 2.0 * PI * total / m as f64))
+        .max(1)
+}
+
+/// How many of the discs across a beam along `d` that cover `targets` contain the point `x`
+/// (at least 1).
+fn discs_covering(targets: &[Sphere], d: Vec3A, x: Vec3A) -> usize {
+    targets
+        .iter()
+        .filter(|s| {
+            let v = x - s.center;
+            (v - v.dot(d) * d).length() <= s.radius * (1.0 + 1e-6)
+        })
+        .count()
+        .max(1)
 }
 
 /// A point uniform in the union of the discs across a beam along `d` that cover `targets`,
@@ -343,15 +351,7 @@ fn sample_discs(d: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec
     let r = t.radius * rng.random::<f32>().sqrt();
     let phi = std::f32::consts::TAU * rng.random::<f32>();
     let x = t.center + to_frame(d, Vec3A::new(r * phi.cos(), r * phi.sin(), 0.0));
-    let m = targets
-        .iter()
-        .filter(|s| {
-            let v = x - s.center;
-            (v - v.dot(d) * d).length() <= s.radius * (1.0 + 1e-6)
-        })
-        .count()
-        .max(1);
-    Some((x, PI * total / m as f64))
+    Some((x, PI * total / discs_covering(targets, d, x) as f64))
 }
 
 /// A point of a light's wavefront (`Light::wavefront_point`).

@@ -138,6 +138,30 @@ impl Quadtree {
     /// (u0, v0, u1, v1) and, for a leaf, its index; where it returns false the node's
     /// children are skipped.
     pub fn visit(&self, mut enter: impl FnMut([f64; 4], Option<usize>) -> bool) {
+        self.walk(|cell, leaf| enter(cell.rect(self.w, self.h), leaf));
+    }
+
+    /// Every leaf's cell, in texel order.
+    pub fn leaf_cells(&self) -> Vec<Cell> {
+        let mut out = vec![
+            Cell {
+                depth: 0,
+                x: 0,
+                y: 0
+            };
+            self.leaves()
+        ];
+        self.walk(|cell, leaf| {
+            if let Some(l) = leaf {
+                out[l] = cell;
+            }
+            true
+        });
+        out
+    }
+
+    /// `visit` with each node's cell.
+    fn walk(&self, mut enter: impl FnMut(Cell, Option<usize>) -> bool) {
         let mut stack: Vec<(u32, Cell)> = (0..self.w * self.h)
             .rev()
             .map(|r| {
@@ -151,45 +175,12 @@ impl Quadtree {
             .collect();
         while let Some((node, cell)) = stack.pop() {
             let leaf = (node & LEAF != 0).then_some((node & !LEAF) as usize);
-            if enter(cell.rect(self.w, self.h), leaf) && leaf.is_none() {
+            if enter(cell, leaf) && leaf.is_none() {
                 for (q, child) in cell.children().into_iter().enumerate().rev() {
                     stack.push((self.nodes[node as usize + q], child));
                 }
             }
         }
-    }
-
-    /// Every leaf's cell, in texel order.
-    pub fn leaf_cells(&self) -> Vec<Cell> {
-        let mut out = vec![
-            Cell {
-                depth: 0,
-                x: 0,
-                y: 0
-            };
-            self.leaves()
-        ];
-        let mut stack: Vec<(u32, Cell)> = (0..self.w * self.h)
-            .rev()
-            .map(|r| {
-                let cell = Cell {
-                    depth: 0,
-                    x: r % self.w,
-                    y: r / self.w,
-                };
-                (self.nodes[r as usize], cell)
-            })
-            .collect();
-        while let Some((node, cell)) = stack.pop() {
-            if node & LEAF != 0 {
-                out[(node & !LEAF) as usize] = cell;
-            } else {
-                for (q, child) in cell.children().into_iter().enumerate().rev() {
-                    stack.push((self.nodes[node as usize + q], child));
-                }
-            }
-        }
-        out
     }
 
     /// The leaf holding (u, v) (clamped into the patch) and its level.
