@@ -182,3 +182,93 @@ fn sweep_writes_csv_json_and_charts() {
             .contains("light tracing")
     );
 }
+
+#[test]
+fn every_rendering_command_takes_the_same_image_options() {
+    // render, compare and sweep all accept --width --height --spp --light-samples --seed
+    // --exposure and the lightmap flags, with the same meaning: each writes 24 x 16 images
+    let dir = temp_dir("image-options");
+    let scene = scene();
+    let image = [
+        "--width",
+        "24",
+        "--height",
+        "16",
+        "--spp",
+        "2",
+        "--light-samples",
+        "4",
+        "--seed",
+        "3",
+        "--exposure",
+        "0.5",
+        "--fixed-texels",
+        "--quiet",
+    ];
+    let size = |p: &std::path::Path| {
+        let img = arvo::image_io::read_exr(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        (img.width, img.height)
+    };
+    let out = dir.join("r.exr");
+    let mut args = vec![
+        "render",
+        &scene,
+        "-o",
+        out.to_str().unwrap(),
+        "--photons",
+        "20000",
+    ];
+    args.extend(image);
+    let o = arvo(&args);
+    assert!(
+        o.status.success(),
+        "render: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(size(&out), (24, 16));
+    let cmp = dir.join("cmp");
+    let mut args = vec![
+        "compare",
+        &scene,
+        "--out",
+        cmp.to_str().unwrap(),
+        "--photons",
+        "20000",
+        "--reference-photons",
+        "100000",
+    ];
+    args.extend(image);
+    let o = arvo(&args);
+    assert!(
+        o.status.success(),
+        "compare: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(size(&cmp.join("twopass.exr")), (24, 16));
+    // the same seed gives compare's two-pass render the bytes render wrote
+    assert_eq!(
+        std::fs::read(cmp.join("twopass.exr")).unwrap(),
+        std::fs::read(&out).unwrap(),
+        "render and compare's two-pass image at the same options"
+    );
+    let sw = dir.join("sw");
+    let mut args = vec![
+        "sweep",
+        &scene,
+        "--out",
+        sw.to_str().unwrap(),
+        "--max-seconds",
+        "0.01",
+        "--two-pass-only",
+        "--reference-photons",
+        "100000",
+    ];
+    args.extend(image.iter().filter(|a| **a != "--fixed-texels"));
+    let o = arvo(&args);
+    assert!(
+        o.status.success(),
+        "sweep: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(size(&sw.join("truth.exr")), (24, 16));
+}

@@ -42,6 +42,21 @@ pub struct Overrides {
 }
 
 impl Overrides {
+    /// These overrides, with `other`'s lightmap ones (adaptive texels, budget, noise target,
+    /// fixed texels, indirect light, wavefronts) in place of these.
+    pub fn with(self, other: Overrides) -> Overrides {
+        Overrides {
+            adaptive: other.adaptive,
+            lightmap_budget: other.lightmap_budget,
+            noise_target: other.noise_target,
+            fixed_texels: other.fixed_texels,
+            no_indirect: other.no_indirect,
+            wavefront: other.wavefront,
+            wavefront_vertices: other.wavefront_vertices,
+            ..self
+        }
+    }
+
     /// Applies the overrides (all but the texel size, which the layout is built with) to `scene`.
     fn apply(&self, scene: &mut Scene) {
         let s = &mut scene.settings;

@@ -114,6 +114,47 @@ impl AdaptiveArgs {
     }
 }
 
+/// Image flags, the same for every command that renders (they override `[render]`).
+#[derive(Args)]
+pub struct ImageArgs {
+    /// Image width in pixels (overrides render.width; alone, keeps the scene's aspect ratio).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels (overrides render.height; alone, keeps the scene's aspect ratio).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Samples per pixel (overrides render.spp; the two-pass and forward-only images, where
+    /// a sweep does not raise it as their budget).
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Shadow rays per area light and pixel, at least (overrides render.light_samples, default
+    /// 16): each camera sample casts ceil(N / spp), so soft shadows stay smooth at low spp.
+    #[arg(long, value_name = "N")]
+    pub light_samples: Option<u32>,
+    /// Random seed of every pass (overrides render.seed). Images depend only on scene and
+    /// seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// PNG exposure in stops (overrides render.exposure; ignored for .exr).
+    #[arg(long, allow_negative_numbers = true)]
+    pub exposure: Option<f32>,
+}
+
+impl ImageArgs {
+    /// These flags as overrides of the scene's `[render]` settings.
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            width: self.width,
+            height: self.height,
+            spp: self.spp,
+            light_samples: self.light_samples,
+            seed: self.seed,
+            exposure: self.exposure,
+            ..Overrides::default()
+        }
+    }
+}
+
 #[derive(Args)]
 pub struct RenderArgs {
     /// Scene file (TOML; the format is described in scenes/README.md).
@@ -122,26 +163,8 @@ pub struct RenderArgs {
     /// (radiance times 2^exposure, sRGB-encoded, clamped).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Samples per pixel (overrides render.spp).
-    #[arg(long)]
-    pub spp: Option<u32>,
-    /// Shadow rays per area light and pixel, at least (overrides render.light_samples, default
-    /// 16): each camera sample casts ceil(N / spp), so soft shadows stay smooth at low spp.
-    #[arg(long, value_name = "N")]
-    pub light_samples: Option<u32>,
-    /// Image width in pixels (overrides render.width; alone, keeps the scene's aspect ratio).
-    #[arg(long)]
-    pub width: Option<u32>,
-    /// Image height in pixels (overrides render.height; alone, keeps the scene's aspect ratio).
-    #[arg(long)]
-    pub height: Option<u32>,
-    /// Random seed of both passes (overrides render.seed). The image depends only on scene
-    /// and seed.
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// PNG exposure in stops (overrides render.exposure; ignored for .exr).
-    #[arg(long, allow_negative_numbers = true)]
-    pub exposure: Option<f32>,
+    #[command(flatten)]
+    pub image: ImageArgs,
     /// Photons for the light pass (overrides lightmap.photons).
     #[arg(long)]
     pub photons: Option<u64>,
@@ -260,12 +283,13 @@ pub struct CompareArgs {
     /// Photons of the light-tracing reference (default: 2000 per pixel).
     #[arg(long)]
     pub reference_photons: Option<u64>,
-    /// Image width (overrides render.width; alone keeps the aspect ratio).
-    #[arg(long)]
-    pub width: Option<u32>,
+    #[command(flatten)]
+    pub image: ImageArgs,
     /// Photons of the two-pass render (overrides lightmap.photons).
     #[arg(long)]
     pub photons: Option<u64>,
+    #[command(flatten)]
+    pub adaptive: AdaptiveArgs,
     #[command(flatten)]
     pub common: Common,
 }
@@ -287,9 +311,8 @@ pub struct SweepArgs {
     /// Budget and noise target of the adaptive curve (--adaptive is implied).
     #[command(flatten)]
     pub adaptive: AdaptiveArgs,
-    /// Image width (overrides render.width; alone keeps the aspect ratio).
-    #[arg(long)]
-    pub width: Option<u32>,
+    #[command(flatten)]
+    pub image: ImageArgs,
     /// The truth (.exr of the same size, e.g. a sweep's truth.exr); default: light tracing
     /// with --reference-photons.
     #[arg(long)]

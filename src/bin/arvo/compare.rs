@@ -9,9 +9,8 @@ use arvo::{Result, image_io};
 pub fn run(args: &CompareArgs) -> Result<()> {
     let quiet = args.common.quiet;
     let overrides = Overrides {
-        width: args.width,
         photons: args.photons,
-        ..Overrides::default()
+        ..args.image.overrides().with(args.adaptive.overrides())
     };
     let scene = load_scene(&args.scene, &overrides, quiet)?;
     let s = scene.settings;

@@ -11,19 +11,14 @@ use std::time::Instant;
 
 /// The scene overrides `render`'s flags ask for.
 fn overrides(args: &RenderArgs) -> Overrides {
+    let lightmap = args.adaptive.overrides();
     Overrides {
-        width: args.width,
-        height: args.height,
-        spp: args.spp,
-        light_samples: args.light_samples,
-        seed: args.seed,
-        exposure: args.exposure,
         photons: args.photons,
         // forward-only and the reference integrators read no lightmap
         no_indirect: args.adaptive.no_indirect
             || args.forward_only
             || args.integrator != IntegratorArg::Twopass,
-        ..args.adaptive.overrides()
+        ..args.image.overrides().with(lightmap)
     }
 }
 

@@ -16,9 +16,8 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     let quiet = args.common.quiet;
     let at = |texel_size: Option<f32>| Overrides {
-        width: args.width,
         texel_size,
-        ..Overrides::default()
+        ..args.image.overrides()
     };
     let base = load_scene(&args.scene, &at(None), quiet)?;
     let (width, height) = (base.settings.width, base.settings.height);
