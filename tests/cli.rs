@@ -805,3 +805,66 @@ fn every_example_scene_loads_and_renders_two_pass() {
     }
     assert!(seen >= 12, "{seen} example scenes");
 }
+
+#[test]
+fn the_slurm_job_array_recipe_merges_to_the_single_run_byte_for_byte() {
+    // tools/slurm/'s scripts run here as Slurm would run them: three array tasks at once, each
+    // with SLURM_ARRAY_TASK_ID (from 1, as `--array=1-3` numbers them), _MIN and _COUNT set,
+    // then the merge-and-render job. The merged lightmap and its indirect part must be the
+    // bytes of one `arvo light` of the same photons and seed, and the image must exist.
+    let dir = temp_dir("slurm");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scene = scenes().join("glass_ball.toml");
+    let out = dir.join("run");
+    let job = |script: &str, task: Option<u32>| {
+        let mut c = std::process::Command::new("bash");
+        c.arg(root.join("tools/slurm").join(script))
+            .env("ARVO", env!("CARGO_BIN_EXE_arvo"))
+            .env("SCENE", &scene)
+            .env("OUT", &out)
+            .env("PHOTONS", "300000")
+            .env("SEED", "5")
+            .env("IMAGE", "image.png")
+            .env("SLURM_CPUS_PER_TASK", "1");
+        if let Some(t) = task {
+            c.env("SLURM_ARRAY_TASK_ID", t.to_string())
+                .env("SLURM_ARRAY_TASK_MIN", "1")
+                .env("SLURM_ARRAY_TASK_COUNT", "3");
+        }
+        c
+    };
+    let tasks: Vec<_> = (1..=3)
+        .map(|t| {
+            job("light-array.sbatch", Some(t))
+                .spawn()
+                .expect("bash runs the array task")
+        })
+        .collect();
+    for mut t in tasks {
+        assert!(t.wait().unwrap().success(), "an array task failed");
+    }
+    let o = job("merge-render.sbatch", None).output().unwrap();
+    assert!(
+        o.status.success(),
+        "merge job: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let whole = dir.join("whole.exr");
+    let o = light(&scene, &whole, &["--photons", "300000", "--seed", "5"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (merged, single) in [
+        (out.join("light.exr"), whole.clone()),
+        (
+            out.join("light.indirect.exr"),
+            dir.join("whole.indirect.exr"),
+        ),
+    ] {
+        assert!(
+            std::fs::read(&merged).unwrap() == std::fs::read(&single).unwrap(),
+            "{} differs from {}",
+            merged.display(),
+            single.display()
+        );
+    }
+    assert!(out.join("image.png").exists());
+}

@@ -225,8 +225,10 @@ pub struct LightArgs {
     #[arg(long)]
     pub seed: Option<u64>,
     /// Shoot only shard I of N (I from 0): a disjoint range of the run's photon batches, for
-    /// spreading one run over processes or machines; `arvo merge` joins the shards.
-    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    /// spreading one run over processes or machines; `arvo merge` joins the shards. `slurm`
+    /// takes I and N from a Slurm job array (SLURM_ARRAY_TASK_ID less SLURM_ARRAY_TASK_MIN,
+    /// and SLURM_ARRAY_TASK_COUNT); tools/slurm/ has the recipe.
+    #[arg(long, value_name = "I/N|slurm", value_parser = parse_shard)]
     pub shard: Option<(u64, u64)>,
     #[command(flatten)]
     pub adaptive: AdaptiveArgs,
@@ -328,9 +330,14 @@ pub struct SweepArgs {
     pub common: Common,
 }
 
-/// Parses `I/N` (0 <= I < N) for `--shard`.
+/// Parses `I/N` (0 <= I < N) for `--shard`, or `slurm`: the task's place in a Slurm job array.
 pub fn parse_shard(s: &str) -> std::result::Result<(u64, u64), String> {
-    let (i, n) = s.split_once('/').ok_or("expected I/N, e.g. 0/4")?;
+    if s == "slurm" {
+        return slurm_shard(&|name| std::env::var(name).ok());
+    }
+    let (i, n) = s
+        .split_once('/')
+        .ok_or("expected I/N, e.g. 0/4, or slurm")?;
     let (i, n): (u64, u64) = (
         i.trim().parse().map_err(|e| format!("I: {e}"))?,
         n.trim().parse().map_err(|e| format!("N: {e}"))?,
@@ -339,4 +346,70 @@ pub fn parse_shard(s: &str) -> std::result::Result<(u64, u64), String> {
         return Err(format!("expected 0 <= I < N, got {i}/{n}"));
     }
     Ok((i, n))
+}
+
+/// The shard of a Slurm array task, from the variables `var` reads: I = SLURM_ARRAY_TASK_ID
+/// less SLURM_ARRAY_TASK_MIN (0 when unset: arrays may start at 0 or 1), N =
+/// SLURM_ARRAY_TASK_COUNT.
+fn slurm_shard(var: &dyn Fn(&str) -> Option<String>) -> std::result::Result<(u64, u64), String> {
+    let number = |name: &str, default: Option<u64>| match var(name) {
+        Some(v) => v
+            .trim()
+            .parse::<u64>()
+            .map_err(|e| format!("{name}={v:?}: expected a whole number ({e})")),
+        None => default.ok_or(format!(
+            "--shard slurm: {name} is not set (run inside a Slurm job array, sbatch --array)"
+        )),
+    };
+    let id = number("SLURM_ARRAY_TASK_ID", None)?;
+    let min = number("SLURM_ARRAY_TASK_MIN", Some(0))?;
+    let count = number("SLURM_ARRAY_TASK_COUNT", None)?;
+    let i = id.checked_sub(min).ok_or(format!(
+        "SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}"
+    ))?;
+    if count == 0 || i >= count {
+        return Err(format!(
+            "Slurm array task {i} (ID {id} - MIN {min}) of {count}: expected 0 <= I < COUNT (an array of consecutive IDs)"
+        ));
+    }
+    Ok((i, count))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::slurm_shard;
+
+    #[test]
+    fn slurm_array_variables_give_the_shard() {
+        let env = |pairs: &'static [(&'static str, &'static str)]| {
+            move |name: &str| pairs.iter().find(|p| p.0 == name).map(|p| p.1.to_string())
+        };
+        let four = env(&[
+            ("SLURM_ARRAY_TASK_ID", "2"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert_eq!(slurm_shard(&four), Ok((2, 4)));
+        let from_one = env(&[
+            ("SLURM_ARRAY_TASK_ID", "4"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert_eq!(slurm_shard(&from_one), Ok((3, 4)));
+        let unset = env(&[("SLURM_ARRAY_TASK_COUNT", "4")]);
+        assert!(
+            slurm_shard(&unset)
+                .unwrap_err()
+                .contains("SLURM_ARRAY_TASK_ID is not set")
+        );
+        let past = env(&[
+            ("SLURM_ARRAY_TASK_ID", "9"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert!(slurm_shard(&past).is_err());
+        let junk = env(&[
+            ("SLURM_ARRAY_TASK_ID", "x"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        assert!(slurm_shard(&junk).unwrap_err().contains("whole number"));
+    }
 }
