@@ -4,6 +4,7 @@
 
 pub mod accel; // the BVH over all shapes: closest hit, any hit, surface data
 pub mod aov; // per-pixel buffers of the primary hits (masks, albedo, normal, depth)
+pub mod budget; // photons and spp for a wall-clock budget, from probed rates
 pub mod chart; // log-log error/time charts (plotters, bundled font)
 pub mod compare; // forward-only vs two-pass vs reference: heat maps, metrics, HTML page
 pub mod direct_light; // irradiance from the lights through shadow rays

@@ -868,3 +868,62 @@ fn the_slurm_job_array_recipe_merges_to_the_single_run_byte_for_byte() {
     }
     assert!(out.join("image.png").exists());
 }
+
+#[test]
+fn a_time_budget_reports_its_choice_and_the_choice_makes_the_same_image() {
+    // render --seconds picks photons, spp and light samples from probes and prints them; the
+    // same flags given by hand must give the same bytes (the probes leave no trace). The
+    // wall time is checked loosely (4x the budget: tests share the machine); how close it
+    // lands is tools/time_budget.sh's to measure.
+    let dir = temp_dir("seconds");
+    for name in ["glass_ball", "cornell_glass"] {
+        let scene = scenes().join(format!("{name}.toml"));
+        let budgeted = dir.join(format!("{name}_t.exr"));
+        let common = ["--width", "160"];
+        let started = std::time::Instant::now();
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            budgeted.to_str().unwrap(),
+            "--seconds",
+            "0.5",
+        ];
+        args.extend(common);
+        let o = arvo(&args);
+        let took = started.elapsed().as_secs_f64();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{name}: {err}");
+        assert!(took < 2.0, "{name}: --seconds 0.5 took {took:.2} s");
+        let chose = err
+            .lines()
+            .find(|l| l.starts_with("--seconds 0.5: chose "))
+            .unwrap_or_else(|| panic!("{name}: no choice reported: {err}"));
+        let flag = |f: &str| {
+            let rest =
+                &chose[chose.find(f).unwrap_or_else(|| panic!("{f} in {chose}")) + f.len()..];
+            rest.split_whitespace().next().unwrap().to_string()
+        };
+        let (photons, spp, light) = (flag("--photons "), flag("--spp "), flag("--light-samples "));
+        let by_hand = dir.join(format!("{name}_h.exr"));
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            by_hand.to_str().unwrap(),
+            "--photons",
+            &photons,
+            "--spp",
+            &spp,
+            "--light-samples",
+            &light,
+            "--quiet",
+        ];
+        args.extend(common);
+        assert!(arvo(&args).status.success());
+        assert!(
+            std::fs::read(&budgeted).unwrap() == std::fs::read(&by_hand).unwrap(),
+            "{name}: {chose} made by hand differs"
+        );
+    }
+}

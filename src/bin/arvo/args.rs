@@ -165,6 +165,12 @@ pub struct RenderArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub image: ImageArgs,
+    /// Wall-clock budget in seconds for the whole command: short probes measure this
+    /// scene's photons/s and samples/s, then the photons and spp are chosen (and printed, to
+    /// make the same image again with --photons and --spp) so the render ends about then. A
+    /// given --photons or --spp is kept. Two-pass and forward-only only.
+    #[arg(long, value_name = "T")]
+    pub seconds: Option<f64>,
     /// Photons for the light pass (overrides lightmap.photons).
     #[arg(long)]
     pub photons: Option<u64>,

@@ -24,10 +24,11 @@ fn overrides(args: &RenderArgs) -> Overrides {
 
 /// `arvo render`: the image (and AOVs) of a scene.
 pub fn run(args: &RenderArgs) -> Result<()> {
+    let began = Instant::now();
     image_io::Format::from_path(&args.output)?;
     check_output_dir(&args.output)?;
     let quiet = args.common.quiet;
-    let scene = load_scene(&args.scene, &overrides(args), quiet)?;
+    let mut scene = load_scene(&args.scene, &overrides(args), quiet)?;
     if args.integrator != IntegratorArg::Twopass && (args.forward_only || args.lightmaps.is_some())
     {
         return Err(Error::Input(
@@ -35,6 +36,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         ));
     }
     let pool = thread_pool(args.common.threads)?;
+    if let Some(seconds) = args.seconds {
+        budget(args, &mut scene, seconds, began, &pool)?;
+    }
     let start = Instant::now();
     let integrator = match args.integrator {
         IntegratorArg::Twopass if args.forward_only => Integrator::TwoPass(Lightmaps::Off),
@@ -103,6 +107,61 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             pool.current_num_threads(),
             start.elapsed().as_secs_f64()
         );
+    }
+    Ok(())
+}
+
+/// Sets `scene`'s photons and spp for a render that ends about `seconds` after `began`
+/// (`arvo::budget`), and says what it chose.
+fn budget(
+    args: &RenderArgs,
+    scene: &mut Scene,
+    seconds: f64,
+    began: Instant,
+    pool: &rayon::ThreadPool,
+) -> Result<()> {
+    if args.integrator != IntegratorArg::Twopass {
+        return Err(Error::Input(
+            "--seconds applies to --integrator twopass (with or without --forward-only); light tracing takes --photons and path tracing --spp".into(),
+        ));
+    }
+    if !(seconds.is_finite() && seconds > 0.0 && seconds <= 1e7) {
+        return Err(Error::Input(format!(
+            "--seconds: expected a number of seconds above 0 and at most 1e7, got {seconds}"
+        )));
+    }
+    let shoot = !args.forward_only && args.lightmaps.is_none();
+    let given = (args.photons, args.image.spp);
+    let c = pool.install(|| arvo::budget::choose(scene, shoot, given, seconds, began))?;
+    scene.light.photons = c.photons;
+    scene.settings.spp = c.spp;
+    scene.settings.light_samples = c.light_samples;
+    scene
+        .settings
+        .validate()
+        .map_err(|m| Error::input(&args.scene, format!("{m} (chosen for --seconds)")))?;
+    if !args.common.quiet {
+        let light = match shoot {
+            true => format!(
+                "--photons {} (light pass {:.2}M photons/s), ",
+                c.photons,
+                c.photons_per_second / 1e6
+            ),
+            false => String::new(),
+        };
+        eprintln!(
+            "--seconds {seconds}: chose {light}--spp {} --light-samples {} (eye pass {:.2}M samples/s); probes took {:.2} s",
+            c.spp,
+            c.light_samples,
+            c.samples_per_second / 1e6,
+            c.probe_seconds
+        );
+        if c.eye_seconds > c.left_seconds {
+            eprintln!(
+                "warning: --seconds {seconds} cannot be met: the eye pass alone needs about {:.1} s at {}x{} with 1 spp (a smaller --width would fit)",
+                c.eye_seconds, scene.settings.width, scene.settings.height
+            );
+        }
     }
     Ok(())
 }

@@ -1,0 +1,154 @@
+//! Time budgets: the photon count and samples per pixel that make a render take about a given
+//! wall-clock time, chosen from the rates short probes measure on the scene itself. The
+//! choice is printed, so the same image can be made again with `--photons` and `--spp`.
+
+use crate::light_pass::{self, LightPassOptions, pilot_photons};
+use crate::render::{Silent, shoot, shoot_indirect};
+use crate::scene::Scene;
+use std::time::Instant;
+
+/// Photons of the light-pass probe.
+const PROBE_PHOTONS: u64 = 1 << 15;
+/// The eye-pass probes render an image `PROBE_STEP` times smaller each way...
+const PROBE_STEP: u32 = 8;
+/// ... at no more samples per pixel than this (scenes without area lights).
+const PROBE_SPP: u32 = 4;
+/// Share of the time left that the eye pass may take while the light pass runs too.
+const EYE_SHARE: f64 = 0.5;
+
+/// What a budget chose, and the rates it chose from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Choice {
+    /// Photons of the light pass (0 when the render shoots none).
+    pub photons: u64,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Shadow rays per area light and pixel, at least: the scene's, or fewer where even one
+    /// sample per pixel with them would not fit.
+    pub light_samples: u32,
+    /// Light-pass photons per second the probe measured (0 when none was shot).
+    pub photons_per_second: f64,
+    /// Eye-pass camera samples per second the probe measured.
+    pub samples_per_second: f64,
+    /// Seconds the probes took.
+    pub probe_seconds: f64,
+    /// Seconds the eye pass is expected to take with the choice (more than the budget left
+    /// when even 1 spp with 1 shadow ray per area light does not fit).
+    pub eye_seconds: f64,
+    /// Seconds of the budget left after loading and probing.
+    pub left_seconds: f64,
+}
+
+/// Chooses photons and spp so that the render of `scene` ends about `seconds` after `start`
+/// (scene loading included): `shoot` when it runs a light pass, keeping `photons` or `spp`
+/// where they are given. The eye pass keeps the scene's spp while that takes at most half of
+/// the time left (else the largest square count that does, at least 1, with fewer shadow
+/// rays per area light if even that does not fit); the light pass gets the rest. Without a
+/// light pass the eye pass gets it all.
+pub fn choose(
+    scene: &mut Scene,
+    shoot_light: bool,
+    (photons, spp): (Option<u64>, Option<u32>),
+    seconds: f64,
+    start: Instant,
+) -> crate::error::Result<Choice> {
+    let probing = Instant::now();
+    let (mut photons_per_second, mut lighting) = (0.0, None);
+    if shoot_light && photons.is_none() {
+        let opts = LightPassOptions {
+            photons: PROBE_PHOTONS,
+            seed: scene.settings.seed,
+            shard: (0, 1),
+        };
+        let t = Instant::now();
+        let (caustic, _) = shoot(scene, &opts, &Silent)?;
+        let indirect = shoot_indirect(scene, &opts, &Silent)?;
+        let spent = t.elapsed().as_secs_f64().max(1e-6);
+        photons_per_second = traced(scene, PROBE_PHOTONS) as f64 / spent;
+        lighting = Some((caustic, indirect));
+    }
+    let settings = scene.settings;
+    let (width, height) = (settings.width, settings.height);
+    let irradiance = lighting.as_ref().map(|(c, i)| match i {
+        Some(i) => c.irradiance().with_indirect(i.lighting.irradiance()),
+        None => c.irradiance(),
+    });
+    // eye probes: a much coarser image of the same view; seconds per pixel at (spp, light
+    // samples per pixel)
+    let (pw, ph) = (width.div_ceil(PROBE_STEP), height.div_ceil(PROBE_STEP));
+    let area = scene.lights.iter().any(|l| l.is_area()) && settings.light_samples > 1;
+    let mut probe = |spp: u32, light_samples: u32| {
+        (scene.settings.width, scene.settings.height) = (pw, ph);
+        (scene.settings.spp, scene.settings.light_samples) = (spp, light_samples);
+        let t = Instant::now();
+        crate::eye_pass::render(scene, irradiance.as_ref(), &|| {});
+        t.elapsed().as_secs_f64().max(1e-6) / (pw as f64 * ph as f64)
+    };
+    // per pixel: spp camera samples and max(spp, light samples) shadow rays per area light
+    let (camera, shadow) = if area {
+        let (one, many) = (probe(1, 1), probe(1, settings.light_samples));
+        let shadow = ((many - one) / (settings.light_samples - 1) as f64).max(0.0);
+        ((one - shadow).max(0.1 * one), shadow)
+    } else {
+        let spp = settings.spp.min(PROBE_SPP);
+        (probe(spp, settings.light_samples) / spp as f64, 0.0)
+    };
+    scene.settings = settings;
+    let pixels = width as f64 * height as f64;
+    let eye_seconds =
+        |spp: u32, l: u32| pixels * (spp as f64 * camera + spp.max(l) as f64 * shadow);
+    let samples_per_second = 1.0 / (camera + shadow);
+    let left = (seconds - start.elapsed().as_secs_f64()).max(0.0);
+    let light_shoots = shoot_light && photons.is_none();
+    let eye_time = if light_shoots { EYE_SHARE * left } else { left };
+    let mut light_samples = settings.light_samples;
+    let spp = spp.unwrap_or_else(|| {
+        if light_shoots && eye_seconds(settings.spp, light_samples) <= eye_time {
+            return settings.spp;
+        }
+        // the largest square count that fits (stratified), at least 1
+        let mut side = 1u32;
+        while eye_seconds((side + 1).pow(2), light_samples) <= eye_time && side < 256 {
+            side += 1;
+        }
+        side * side
+    });
+    // where even that does not fit, fewer shadow rays per pixel (at least 1)
+    while light_samples > 1 && eye_seconds(spp, light_samples) > eye_time {
+        light_samples /= 2;
+    }
+    let photons = match photons {
+        Some(p) => p,
+        None if light_shoots => {
+            let light_time = (left - eye_seconds(spp, light_samples)).max(0.0);
+            let traced_per_photon = traced(scene, 1 << 24) as f64 / (1u64 << 24) as f64;
+            let n = light_time * photons_per_second / traced_per_photon;
+            ((n as u64) / light_pass::BATCH * light_pass::BATCH).max(light_pass::BATCH)
+        }
+        None => scene.light.photons,
+    };
+    Ok(Choice {
+        photons,
+        spp,
+        light_samples,
+        photons_per_second,
+        samples_per_second,
+        probe_seconds: probing.elapsed().as_secs_f64(),
+        eye_seconds: eye_seconds(spp, light_samples),
+        left_seconds: left,
+    })
+}
+
+/// Photons a light pass of `photons` traces: both populations where the scene has indirect
+/// light, and adaptive lightmaps' pilots.
+fn traced(scene: &Scene, photons: u64) -> u64 {
+    let one = photons
+        + match scene.light.adaptive {
+            Some(_) => pilot_photons(photons),
+            None => 0,
+        };
+    match scene.indirect_layout {
+        Some(_) => 2 * one,
+        None => one,
+    }
+}
