@@ -182,34 +182,6 @@ pub fn write(c: &Comparison, dir: &Path, title: &str, exposure: f32) -> Result<(
     })
 }
 
-/// `data:` URI of a PNG file in `dir`.
-fn data_uri(dir: &Path, name: &str) -> Result<String> {
-    let path = dir.join(name);
-    let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-    Ok(format!("data:image/png;base64,{}", base64(&bytes)))
-}
-
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            *chunk.get(1).unwrap_or(&0),
-            *chunk.get(2).unwrap_or(&0),
-        ];
-        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-        for k in 0..4 {
-            out.push(if k <= chunk.len() {
-                A[(n >> (18 - 6 * k) & 63) as usize] as char
-            } else {
-                '='
-            });
-        }
-    }
-    out
-}
-
 fn row(name: &str, m: &MethodMetrics) -> String {
     format!(
         "<tr><td>{name}</td><td>{:.2}</td><td>{:.4e}</td><td>{:.4e}</td><td>{:.4}</td><td>{:.4e}</td><td>{:.4e}</td><td>{:.4}</td></tr>",
@@ -224,7 +196,7 @@ fn row(name: &str, m: &MethodMetrics) -> String {
 }
 
 fn page(dir: &Path, title: &str, c: &Comparison) -> Result<String> {
-    let uri = |n: &str| data_uri(dir, n);
+    let uri = |n: &str| image_io::png_data_uri(&dir.join(n));
     let figure = |n: &str, caption: &str| -> Result<String> {
         Ok(format!(
             "<figure><img src=\"{}\" alt=\"{caption}\"><figcaption>{caption}</figcaption></figure>",
@@ -295,20 +267,4 @@ window.addEventListener("load", () => {{
         tp_uri = uri("twopass.png")?,
         fw_uri = uri("forward.png")?,
     ))
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn base64_matches_the_rfc_examples() {
-        for (raw, enc) in [
-            ("", ""),
-            ("f", "Zg=="),
-            ("fo", "Zm8="),
-            ("foo", "Zm9v"),
-            ("foobar", "Zm9vYmFy"),
-        ] {
-            assert_eq!(super::base64(raw.as_bytes()), enc);
-        }
-    }
 }

@@ -272,3 +272,61 @@ fn every_rendering_command_takes_the_same_image_options() {
     );
     assert_eq!(size(&sw.join("truth.exr")), (24, 16));
 }
+
+#[test]
+fn the_inspect_page_opens_offline_and_shows_every_patch_of_both_parts() {
+    let dir = temp_dir("inspect-page");
+    let lm = dir.join("lm.exr");
+    let o = arvo(&[
+        "light",
+        &scene(),
+        "-o",
+        lm.to_str().unwrap(),
+        "--photons",
+        "50000",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.join("insp");
+    let o = arvo(&[
+        "inspect",
+        lm.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let patches = doc["patches"].as_array().unwrap().len()
+        + doc["indirect"]["patches"].as_array().unwrap().len();
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(
+        !html.contains("src=\"patch_") && !html.contains("http"),
+        "the page must be self-contained"
+    );
+    assert_eq!(
+        html.matches("<tr class=\"patch\">").count(),
+        patches,
+        "a row per patch"
+    );
+    assert!(html.contains("<h2>caustic part</h2>") && html.contains("<h2>indirect part</h2>"));
+    let page = out.join("index.html");
+    let Some(dom) = dump_dom(&page, "zoom=1", &dir.join("profile")) else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set but no chromium runs here: the inspect page's browser check cannot be made"
+        );
+        eprintln!("skipped the browser check: no chromium installed");
+        return;
+    };
+    // every image decoded (two atlases, a thumbnail per patch, the zoomed one), no script
+    // error, and the zoom opened on patch 1 through its click handler
+    let images = 2 + patches + 1;
+    assert!(
+        dom.contains(&format!("data-loaded=\"{images}/{images}\"")),
+        "{}",
+        &dom[..dom.len().min(300)]
+    );
+    assert!(dom.contains("data-errors=\"0\""));
+    assert!(dom.contains("id=\"zoom\" class=\"open\"") && dom.contains("caustic patch 1, large"));
+}

@@ -243,3 +243,109 @@ fn atlas(tiles: &[image::RgbImage], peak: f32) -> image::RgbImage {
         &format!("{peak:.2e} W/m2"),
     )
 }
+
+/// One lightmap file for the inspect page: the caustic part or the indirect part beside it.
+pub struct PagePart<'a> {
+    /// "caustic" or "indirect".
+    pub kind: &'a str,
+    /// The file it was read from.
+    pub file: &'a Path,
+    /// Its flux sums.
+    pub lightmap: &'a Lightmap,
+    /// Its header.
+    pub header: &'a Header,
+    /// Its rows.
+    pub rows: &'a [PatchSummary],
+    /// Where `write_pngs` put its images, relative to the page.
+    pub images: &'a str,
+}
+
+/// Writes `index.html` into `dir`: a self-contained page (images inline, no network) with each
+/// part's atlas and colour scale and a row per patch (its numbers and false-colour image, leaf
+/// boundaries in grey; click an image to see it large, click again to close). The PNGs must
+/// have been written (`write_pngs`) into `dir` and its `images` subdirectories.
+pub fn write_page(dir: &Path, title: &str, parts: &[PagePart]) -> Result<()> {
+    let mut sections = String::new();
+    let mut count = 0;
+    for part in parts {
+        let at = |name: &str| dir.join(part.images).join(name);
+        let mut rows = String::new();
+        for r in part.rows {
+            let noise = r
+                .relative_noise
+                .map_or("-".into(), |n| format!("{:.1}%", 100.0 * n));
+            let texels = match r.adaptive {
+                true => format!("{} adaptive", r.texels),
+                false => format!("{}x{}", r.width, r.height),
+            };
+            rows += &format!(
+                "<tr class=\"patch\"><td>{}</td><td class=\"l\">{}</td><td>{texels}</td><td>{}</td><td>{:.4e}</td><td>{:.4e}</td><td>{noise}</td><td>{:.1}K</td><td><img class=\"thumb\" alt=\"{} patch {}\" src=\"{}\"></td></tr>\n",
+                r.patch,
+                escape(&r.surface),
+                r.photons,
+                r.flux.iter().sum::<f64>() / 3.0,
+                r.peak_irradiance,
+                r.bytes as f64 / 1024.0,
+                part.kind,
+                r.patch,
+                crate::image_io::png_data_uri(&at(&format!("patch_{:05}.png", r.patch)))?,
+            );
+            count += 1;
+        }
+        sections += &format!(
+            "<section id=\"{kind}\"><h2>{kind} part</h2>\n<p>{file}: scene {hash:016x}, {photons} photons, texel size {texel} m, arvo {version}. False colours span {DECADES} decades of irradiance below the peak (log scale); grey lines are adaptive leaf boundaries.</p>\n<img class=\"atlas\" alt=\"{kind} atlas\" src=\"{atlas}\">\n<table><tr><th>patch</th><th>surface</th><th>texels</th><th>photons</th><th>flux W</th><th>peak W/m<sup>2</sup></th><th>noise</th><th>memory</th><th>irradiance</th></tr>\n{rows}</table></section>\n",
+            kind = part.kind,
+            file = escape(&part.file.display().to_string()),
+            hash = part.lightmap.scene_hash,
+            photons = part.lightmap.photons,
+            texel = part.header.texel_size,
+            version = escape(&part.header.version),
+            atlas = crate::image_io::png_data_uri(&at("atlas.png"))?,
+        );
+    }
+    let html = format!(
+        r#"<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>arvo inspect: {title}</title>
+<style>
+body {{ font-family: sans-serif; background: #1b1b1b; color: #ddd; margin: 1.5em; }}
+table {{ border-collapse: collapse; margin: 1em 0; }} td, th {{ border: 1px solid #555; padding: 0.3em 0.6em; text-align: right; }}
+td.l {{ text-align: left; }} img {{ image-rendering: pixelated; }} img.atlas {{ max-width: 100%; }}
+img.thumb {{ width: 96px; cursor: zoom-in; }}
+#zoom {{ display: none; position: fixed; inset: 0; background: rgba(0,0,0,0.85); align-items: center; justify-content: center; cursor: zoom-out; }}
+#zoom.open {{ display: flex; }} #zoom img {{ width: min(90vw, 90vh); }}
+</style></head>
+<body data-loaded="0" data-errors="0" data-patches="{count}">
+<h1>{title}: lightmaps</h1>
+{sections}
+<div id="zoom"><img id="zoomed" alt="patch, large"></div>
+<script>
+window.addEventListener("error", () => {{ document.body.dataset.errors = Number(document.body.dataset.errors) + 1; }});
+const zoom = document.getElementById("zoom"), zoomed = document.getElementById("zoomed");
+function show(img) {{ zoomed.src = img.src; zoomed.alt = img.alt + ", large"; zoom.classList.add("open"); }}
+document.querySelectorAll("img.thumb").forEach(img => img.addEventListener("click", () => show(img)));
+zoom.addEventListener("click", () => zoom.classList.remove("open"));
+// #zoom=N opens patch N of the first part through its own click (used by the tests)
+const params = new URLSearchParams(location.hash.slice(1));
+if (params.has("zoom")) {{ const t = document.querySelectorAll("img.thumb")[Number(params.get("zoom"))]; if (t) t.click(); }}
+window.addEventListener("load", () => {{
+  const imgs = Array.from(document.images).filter(i => i.id !== "zoomed" || zoom.classList.contains("open"));
+  document.body.dataset.loaded = imgs.filter(i => i.complete && i.naturalWidth > 0).length + "/" + imgs.length;
+}});
+</script>
+</body></html>
+"#,
+        title = escape(title),
+    );
+    let path = dir.join("index.html");
+    crate::image_io::write_atomically(&path, |tmp| {
+        std::fs::write(tmp, html).map_err(|e| Error::io(&path, e))
+    })
+}
+
+/// `s` with the characters HTML gives meaning to escaped.
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}

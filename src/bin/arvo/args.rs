@@ -246,7 +246,8 @@ pub struct LightArgs {
 pub struct InspectArgs {
     /// Lightmap file (.exr from `arvo light` or `arvo merge`).
     pub lightmap: PathBuf,
-    /// Also write a false-colour PNG per patch and an atlas.png with a colour scale here.
+    /// Also write a false-colour PNG per patch, an atlas.png with a colour scale and an
+    /// index.html (self-contained: every patch's numbers and image, click to zoom) here.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print the table as JSON instead of text.

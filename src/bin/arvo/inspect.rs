@@ -6,7 +6,8 @@ use crate::progress::say;
 use arvo::lightmap::{self, inspect};
 use arvo::{Error, Result};
 
-/// `arvo inspect`: prints a row per patch; with --out, writes a PNG per patch and an atlas.
+/// `arvo inspect`: prints a row per patch; with --out, writes a PNG per patch, an atlas and a
+/// page (index.html) with both.
 /// The indirect part, where one lies beside the file, follows: its own table, the JSON
 /// document's `indirect` field, PNGs in DIR/indirect.
 pub fn run(args: &InspectArgs) -> Result<()> {
@@ -37,12 +38,36 @@ pub fn run(args: &InspectArgs) -> Result<()> {
     }
     if let Some(dir) = &args.out {
         inspect::write_pngs(dir, &patches)?;
-        if let Some((_, patches, _)) = &indirect {
-            inspect::write_pngs(&dir.join("indirect"), patches)?;
+        let mut parts = vec![inspect::PagePart {
+            kind: "caustic",
+            file: &args.lightmap,
+            lightmap: &lm,
+            header: &header,
+            rows: &rows,
+            images: "",
+        }];
+        let indirect_rows = indirect
+            .as_ref()
+            .map(|(lm, p, _)| inspect::summarize(lm, p));
+        if let (Some((ilm, ipatches, iheader)), Some(irows)) = (&indirect, &indirect_rows) {
+            inspect::write_pngs(&dir.join("indirect"), ipatches)?;
+            parts.push(inspect::PagePart {
+                kind: "indirect",
+                file: &beside,
+                lightmap: ilm,
+                header: iheader,
+                rows: irows,
+                images: "indirect",
+            });
         }
+        let title = args.lightmap.file_name().map_or_else(
+            || args.lightmap.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        inspect::write_page(dir, &title, &parts)?;
         if !args.json {
             say!(
-                "wrote {} patch images and atlas.png to {}{}",
+                "wrote {} patch images, atlas.png and index.html to {}{}",
                 patches.len(),
                 dir.display(),
                 if indirect.is_some() {
