@@ -47,10 +47,15 @@ pub struct Comparison {
     pub twopass_metrics: MethodMetrics,
 }
 
-/// Renders forward-only and two-pass (the scene's photon budget), and the reference.
-pub fn run(scene: &Scene, opts: &CompareOptions, log: &dyn Fn(&str)) -> Result<Comparison> {
+/// Renders forward-only and two-pass (the scene's photon budget), and the reference, each
+/// stage reported to `progress`.
+pub fn run(
+    scene: &Scene,
+    opts: &CompareOptions,
+    log: &dyn Fn(&str),
+    progress: &dyn crate::render::Progress,
+) -> Result<Comparison> {
     let s = &scene.settings;
-    let no = &|| {};
     let (reference, reference_how) = images::reference(
         scene,
         opts.reference.as_ref(),
@@ -58,6 +63,7 @@ pub fn run(scene: &Scene, opts: &CompareOptions, log: &dyn Fn(&str)) -> Result<C
         opts.reference_photons,
         Paths::All,
         log,
+        progress,
     )?;
     let mask = images::diffuse_mask(scene);
     let judge = |img: &Image, seconds: f64| MethodMetrics {
@@ -66,7 +72,13 @@ pub fn run(scene: &Scene, opts: &CompareOptions, log: &dyn Fn(&str)) -> Result<C
         diffuse: compare(img, &reference, Some(&mask)),
     };
     let t = Instant::now();
-    let forward = crate::eye_pass::render(scene, None, no);
+    progress.start(
+        "forward-only",
+        crate::tiles::tile_count(s.width, s.height),
+        "tiles",
+    );
+    let forward = crate::eye_pass::render(scene, None, &|| progress.step());
+    progress.finish();
     let forward_metrics = judge(&forward, t.elapsed().as_secs_f64());
     log("forward-only done");
     let t = Instant::now();
@@ -75,7 +87,7 @@ pub fn run(scene: &Scene, opts: &CompareOptions, log: &dyn Fn(&str)) -> Result<C
         seed: s.seed,
         shard: (0, 1),
     };
-    let twopass = crate::render::two_pass(scene, &opts, &crate::render::Silent)?.image;
+    let twopass = crate::render::two_pass(scene, &opts, progress)?.image;
     let twopass_metrics = judge(&twopass, t.elapsed().as_secs_f64());
     log("two-pass done");
     Ok(Comparison {

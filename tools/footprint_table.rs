@@ -69,9 +69,15 @@ fn main() -> arvo::Result<()> {
         let mut scene = load_with(path, &overrides)?;
         let (w, h) = (scene.settings.width as u64, scene.settings.height as u64);
         let photons = args.reference_per_pixel * w * h;
-        let (model, _) = reference(&scene, None, "model", photons, Paths::Model, &|m| {
-            eprintln!("{m}")
-        })?;
+        let (model, _) = reference(
+            &scene,
+            None,
+            "model",
+            photons,
+            Paths::Model,
+            &|m| eprintln!("{m}"),
+            &arvo::render::Silent,
+        )?;
         let diffuse = diffuse_mask(&scene);
         let caustic = caustic_mask(&mut scene, &diffuse, &model);
         let opts = LightPassOptions {

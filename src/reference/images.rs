@@ -22,7 +22,8 @@ pub enum Paths {
 }
 
 /// `given` (checked to be the scene's size; `what` names it in the error), or a light tracing
-/// of `photons` photons of `paths`; with how it was made. `log` hears of a light tracing.
+/// of `photons` photons of `paths`; with how it was made. `log` hears of a light tracing and
+/// `progress` follows it.
 pub fn reference(
     scene: &Scene,
     given: Option<&Image>,
@@ -30,6 +31,7 @@ pub fn reference(
     photons: u64,
     paths: Paths,
     log: &dyn Fn(&str),
+    progress: &dyn crate::render::Progress,
 ) -> Result<(Image, String)> {
     let s = &scene.settings;
     match given {
@@ -49,7 +51,11 @@ pub fn reference(
                 ""
             };
             log(&format!("{what}: light tracing {photons} photons{only}"));
-            let image = light_trace(scene, photons, s.seed ^ REFERENCE_SALT, depth, &|| {});
+            progress.start(what, super::LIGHT_TRACE_CHUNKS, "chunks");
+            let image = light_trace(scene, photons, s.seed ^ REFERENCE_SALT, depth, &|| {
+                progress.step()
+            });
+            progress.finish();
             Ok((image, format!("light tracing, {photons} photons")))
         }
     }

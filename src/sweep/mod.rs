@@ -137,11 +137,13 @@ pub struct SweepOptions {
     pub two_pass_only: bool,
 }
 
-/// Runs the sweep. `scene_at(texel)` loads the scene (with that texel size, or its own).
+/// Runs the sweep, the references' light tracing reported to `progress`. `scene_at(texel)`
+/// loads the scene (with that texel size, or its own).
 pub fn run(
     scene_at: &dyn Fn(Option<f32>) -> Result<Scene>,
     opts: &SweepOptions,
     log: &dyn Fn(&str),
+    progress: &dyn crate::render::Progress,
 ) -> Result<Sweep> {
     let mut base = scene_at(None)?;
     let (w, h) = (base.settings.width, base.settings.height);
@@ -154,6 +156,7 @@ pub fn run(
         opts.reference_photons,
         Paths::All,
         log,
+        progress,
     )?;
     let (model, _) = reference(
         &base,
@@ -162,6 +165,7 @@ pub fn run(
         opts.reference_photons,
         Paths::Model,
         log,
+        progress,
     )?;
     let reference_seconds = t.elapsed().as_secs_f64();
     let diffuse = diffuse_mask(&base);

@@ -30,7 +30,8 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             eprintln!("compare: {m}");
         }
     };
-    let c = pool.install(|| arvo::compare::run(&scene, &opts, &log))?;
+    let bars = crate::progress::Bars::new(quiet);
+    let c = pool.install(|| arvo::compare::run(&scene, &opts, &log, &bars))?;
     arvo::compare::write(&c, &args.out, &title(&args.scene), s.exposure)?;
     if !quiet {
         for (name, m) in [

@@ -55,7 +55,8 @@ pub fn run(args: &SweepArgs) -> Result<()> {
             eprintln!("sweep: {m}");
         }
     };
-    let result = pool.install(|| arvo::sweep::run(&scene_at, &opts, &log))?;
+    let bars = crate::progress::Bars::new(quiet);
+    let result = pool.install(|| arvo::sweep::run(&scene_at, &opts, &log, &bars))?;
     arvo::sweep::write(&result, &args.out, &title(&args.scene))?;
     if !quiet {
         for (what, target, times) in [
