@@ -85,12 +85,19 @@ pub fn read_for(
 }
 
 /// Adds the lightmaps in `inputs` (one scene: shards or runs of different seeds) and writes
-/// the sum to `output`; refused when their patches or adaptive texels differ, when they are
-/// of different scenes, or when two hold the same photons. Returns the sum.
-pub fn merge_files(inputs: &[PathBuf], output: &Path) -> Result<Lightmap> {
+/// the sum to `output`, each file read reported to `progress`; refused when their patches or
+/// adaptive texels differ, when they are of different scenes, or when two hold the same
+/// photons. Returns the sum.
+pub fn merge_files(
+    inputs: &[PathBuf],
+    output: &Path,
+    progress: &dyn crate::render::Progress,
+) -> Result<Lightmap> {
     let mut merged: Option<(Lightmap, Vec<super::StoredPatch>)> = None;
     let mut texel_size = 0.0;
+    progress.start("merging", inputs.len() as u64, "files");
     for path in inputs {
+        progress.step();
         let (lm, patches, header) = read(path)?;
         match &mut merged {
             None => {
@@ -111,6 +118,7 @@ pub fn merge_files(inputs: &[PathBuf], output: &Path) -> Result<Lightmap> {
             }
         }
     }
+    progress.finish();
     let (lm, patches) = merged.ok_or_else(|| Error::Input("merge: no input files".into()))?;
     let metas: Vec<_> = patches.iter().map(|p| p.meta.clone()).collect();
     let areas: Vec<f32> = patches

@@ -29,9 +29,10 @@ pub fn run(args: &MergeArgs) -> Result<()> {
             ),
         ));
     }
-    let lm = lightmap::merge_files(&args.inputs, &args.output)?;
+    let bars = crate::progress::Bars::new(args.quiet);
+    let lm = lightmap::merge_files(&args.inputs, &args.output, &bars)?;
     if with > 0 {
-        lightmap::merge_files(&beside, &lightmap::indirect_path(&args.output))?;
+        lightmap::merge_files(&beside, &lightmap::indirect_path(&args.output), &bars)?;
     }
     if !args.quiet {
         eprintln!(
