@@ -47,7 +47,7 @@ fn main() {
         .skip(1)
         .find(|a| a.ends_with(".obj"))
         .map_or(root.join("scenes/meshes/knot.obj"), Into::into);
-    let mesh = arvo::scene::load_obj(&path, glam::Affine3A::IDENTITY).expect("mesh");
+    let mesh = arvo::scene::load_obj(&path, glam::Affine3A::IDENTITY, false).expect("mesh");
     let tris: Vec<Triangle> = mesh
         .triangles
         .iter()

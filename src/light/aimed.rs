@@ -227,7 +227,7 @@ impl Light {
     }
 }
 
-/// Where photons are aimed: a bounding sphere for each object with a specular material
+/// Where photons are aimed: a bounding sphere around each object's specular primitives
 /// (exact for static spheres; over the whole shutter for moving objects; infinite planes are
 /// bounded by their lightmap region, `region`).
 pub fn specular_targets(
@@ -240,7 +240,10 @@ pub fn specular_targets(
     for run in crate::accel::object_runs(prims) {
         let (i, end) = (run.start, run.end);
         let object = prims[i].1.object;
-        if is_specular(prims[i].1.material) {
+        // a mesh with materials from its MTL may be part glass, part diffuse: aim at the part
+        // that is specular
+        let specular = || prims[i..end].iter().filter(|p| is_specular(p.1.material));
+        if specular().next().is_some() {
             let target = match prims[i].0 {
                 Shape::Sphere(s) if !motions.iter().any(|(o, _)| *o == object) => Some(s),
                 Shape::Plane(p) => {
@@ -250,8 +253,7 @@ pub fn specular_targets(
                         radius: 0.5 * (q.edge_u + q.edge_v).length(),
                     })
                 }
-                _ => prims[i..end]
-                    .iter()
+                _ => specular()
                     .filter_map(|p| p.0.aabb())
                     .reduce(|a, b| a.union(&b))
                     .map(|b| match motions.iter().find(|(o, _)| *o == object) {

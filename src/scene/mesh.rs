@@ -13,6 +13,13 @@ pub struct Mesh {
     pub normals: Option<Vec<[Vec3A; 3]>>,
     /// Triangles dropped because they have no area or non-finite vertices.
     pub degenerate: usize,
+    /// The materials of its MTL libraries (read only when asked for), and the index into
+    /// them of each triangle's (`usemtl`), parallel to `triangles`.
+    pub materials: Vec<tobj::Material>,
+    /// Each triangle's material in `materials`, if it has one.
+    pub material_of: Vec<Option<usize>>,
+    /// The MTL files read, with their text (for `mtl_warnings`).
+    pub libraries: Vec<(std::path::PathBuf, String)>,
 }
 
 /// The placement `translate * rotate(z) * rotate(y) * rotate(x) * scale`.
@@ -26,8 +33,9 @@ pub fn placement(scale: Vec3A, rotate_degrees: Vec3A, translate: Vec3A) -> Affin
     Affine3A::from_scale_rotation_translation(scale.into(), r, translate.into())
 }
 
-/// Loads `path` and moves it by `to_world`. The error string says what went wrong.
-pub fn load_obj(path: &Path, to_world: Affine3A) -> Result<Mesh, String> {
+/// Loads `path` and moves it by `to_world`, with its MTL libraries where `with_materials`.
+/// The error string says what went wrong.
+pub fn load_obj(path: &Path, to_world: Affine3A, with_materials: bool) -> Result<Mesh, String> {
     if !path.is_file() {
         return Err(format!(
             "cannot read OBJ file {}: no such file",
@@ -37,11 +45,33 @@ pub fn load_obj(path: &Path, to_world: Affine3A) -> Result<Mesh, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read OBJ file {}: {e}", path.display()))?;
     super::obj_scan::scan(path, &text)?;
-    // materials are not used (yet): the loader reads no material library at all
-    let no_materials = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
-    let (models, _materials) =
-        tobj::load_obj_buf(&mut text.as_bytes(), &tobj::GPU_LOAD_OPTIONS, no_materials)
+    // `obj_scan` checked every mtllib is a small regular file beside the OBJ
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let libraries = std::cell::RefCell::new(Vec::new());
+    let read_library = |name: &Path| {
+        if !with_materials {
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
+        let file = dir.join(name);
+        let text = std::fs::read_to_string(&file).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+        let loaded = tobj::load_mtl_buf(&mut text.as_bytes());
+        libraries.borrow_mut().push((file, text));
+        loaded
+    };
+    let (models, materials) =
+        tobj::load_obj_buf(&mut text.as_bytes(), &tobj::GPU_LOAD_OPTIONS, read_library)
             .map_err(|e| format!("cannot load OBJ file {}: {e}", path.display()))?;
+    let materials = match (with_materials, materials) {
+        (true, Ok(m)) => m,
+        (true, Err(e)) => {
+            return Err(format!(
+                "cannot read the MTL library of OBJ file {}: {e}",
+                path.display()
+            ));
+        }
+        (false, _) => Vec::new(),
+    };
+    let mut material_of = Vec::new();
     let normal_matrix: Mat3A = to_world.matrix3.inverse().transpose();
     let has_normals = !models.is_empty() && models.iter().all(|m| !m.mesh.normals.is_empty());
     let mut triangles = Vec::new();
@@ -89,6 +119,7 @@ pub fn load_obj(path: &Path, to_world: Affine3A) -> Result<Mesh, String> {
                 continue;
             }
             triangles.push(tri);
+            material_of.push(mesh.material_id);
             if has_normals {
                 normals.push(n.map(|n| n.unwrap_or(Vec3A::ZERO)));
             }
@@ -104,7 +135,64 @@ pub fn load_obj(path: &Path, to_world: Affine3A) -> Result<Mesh, String> {
         triangles,
         normals: has_normals.then_some(normals),
         degenerate,
+        materials,
+        material_of,
+        libraries: libraries.into_inner(),
     })
+}
+
+/// An arvo material for an MTL one, by the usual conventions: glass where `illum` is 4, 6, 7
+/// or 9 or `d` (dissolve) is below 1 (index `Ni`, default 1.5); a mirror where `illum` is 3
+/// or 5 (reflectance `Ks`, default 1); else diffuse with albedo `Kd` (default 0.8). Colours
+/// outside [0, 1] and indices outside [1, 4] take the defaults.
+pub fn from_mtl(m: &tobj::Material) -> crate::scene::Material {
+    // values out of range (or not numbers) fall back to the defaults
+    let rgb = |c: Option<[f32; 3]>, d: f32| {
+        c.map(Vec3A::from)
+            .filter(|v| v.is_finite() && v.min_element() >= 0.0 && v.max_element() <= 1.0)
+            .unwrap_or(Vec3A::splat(d))
+    };
+    let illum = m.illumination_model.unwrap_or(2);
+    if matches!(illum, 4 | 6 | 7 | 9) || m.dissolve.is_some_and(|d| d < 1.0) {
+        crate::scene::Material::Dielectric {
+            ior: m
+                .optical_density
+                .filter(|n| (1.0..=4.0).contains(n))
+                .unwrap_or(1.5),
+            absorption: Vec3A::ZERO,
+            cauchy: None,
+        }
+    } else if matches!(illum, 3 | 5) {
+        crate::scene::Material::Mirror {
+            reflectance: rgb(m.specular, 1.0),
+        }
+    } else {
+        crate::scene::Material::Diffuse {
+            albedo: rgb(m.diffuse, 0.8),
+        }
+    }
+}
+
+/// One warning per MTL statement arvo does not use, naming the file and line: textures,
+/// emission, transmission filters and anything unknown (`Ka`, `Ns` and comments are
+/// understood and need none).
+pub fn mtl_warnings(file: &Path, text: &str) -> Vec<String> {
+    const USED: [&str; 7] = ["newmtl", "Kd", "Ks", "Ni", "d", "Tr", "illum"];
+    const SILENT: [&str; 2] = ["Ka", "Ns"];
+    text.lines()
+        .enumerate()
+        .filter_map(|(i, line)| {
+            let key = line.split_whitespace().next()?;
+            if key.starts_with('#') || USED.contains(&key) || SILENT.contains(&key) {
+                return None;
+            }
+            Some(format!(
+                "{}:{}: MTL statement `{key}` is not supported: ignored",
+                file.display(),
+                i + 1
+            ))
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -6,7 +6,11 @@ use super::sdf;
 use crate::accel::{Motion, NO_NORMALS, PrimInfo};
 use crate::geometry::{Cylinder, OrientedBox, Plane, SdfTree, Shape, Sphere};
 use crate::scene::file::{self as f, MotionFile, ShapeFile};
+use crate::scene::mesh::{from_mtl, mtl_warnings};
 use crate::scene::{Material, load_obj, placement};
+
+/// A mesh's `material` that takes each triangle's from the OBJ's MTL libraries.
+pub const FROM_MTL: &str = "mtl";
 use glam::Vec3A;
 
 impl Builder<'_> {
@@ -22,6 +26,11 @@ impl Builder<'_> {
     /// Adds the primitives of shape `s`.
     fn geometry(&mut self, path: &str, object: u32, s: &ShapeFile) -> Checked<()> {
         let field = |f: &str| format!("{path}.{f}");
+        if let ShapeFile::Mesh(mesh) = s
+            && mesh.material == FROM_MTL
+        {
+            return self.mesh(path, None, object, mesh);
+        }
         let m = self.material_id(path, s.material())?;
         let shape = match s {
             ShapeFile::Sphere(f::SphereShape { center, radius, .. }) => Shape::Sphere(Sphere {
@@ -64,7 +73,7 @@ impl Builder<'_> {
                 height: checks::positive(&field("height"), *height)?,
             }),
             ShapeFile::Sdf(f::SdfShape { sdf, .. }) => Shape::Sdf(self.sdf(path, m, sdf)?),
-            ShapeFile::Mesh(mesh) => return self.mesh(path, m, object, mesh),
+            ShapeFile::Mesh(mesh) => return self.mesh(path, Some(m), object, mesh),
         };
         self.push(shape, m, object);
         Ok(())
@@ -84,8 +93,15 @@ impl Builder<'_> {
         Ok(Box::leak(Box::new(tree)))
     }
 
-    /// Adds the triangles of a mesh with material `m`, placed in the world.
-    fn mesh(&mut self, path: &str, m: u32, object: u32, shape: &f::MeshShape) -> Checked<()> {
+    /// Adds the triangles of a mesh with material `m`, or (None) each with its own from the
+    /// OBJ's MTL libraries, placed in the world.
+    fn mesh(
+        &mut self,
+        path: &str,
+        m: Option<u32>,
+        object: u32,
+        shape: &f::MeshShape,
+    ) -> Checked<()> {
         let field = |f: &str| format!("{path}.{f}");
         let scale = checks::non_zero3(&field("scale"), shape.scale)?;
         checks::finite(&field("rotate"), shape.rotate)?;
@@ -95,8 +111,14 @@ impl Builder<'_> {
             checks::finite(&field("translate"), shape.translate)?,
         );
         let file = &shape.file;
-        let mesh = load_obj(&self.dir.join(file), to_world)
+        let mesh = load_obj(&self.dir.join(file), to_world, m.is_none())
             .map_err(|e| format!("{}: {e}", field("file")))?;
+        for (library, text) in &mesh.libraries {
+            self.warnings.extend(mtl_warnings(library, text));
+        }
+        // each MTL material once: a scene material of the same name overrides it
+        let mut from_library: Vec<Option<u32>> = vec![None; mesh.materials.len()];
+        let mut unassigned = 0;
         if mesh.degenerate > 0 {
             self.warnings.push(format!(
                 "{}: skipped {} degenerate triangles of {file}",
@@ -106,6 +128,15 @@ impl Builder<'_> {
         }
         let first_normal = self.normals.len() as u32;
         for (k, tri) in mesh.triangles.into_iter().enumerate() {
+            let m = match (m, mesh.material_of[k]) {
+                (Some(m), _) => m,
+                (None, Some(i)) if i < mesh.materials.len() => *from_library[i]
+                    .get_or_insert_with(|| self.library_material(&mesh.materials[i])),
+                (None, _) => {
+                    unassigned += 1;
+                    self.library_material(&tobj::Material::default())
+                }
+            };
             let normals = if mesh.normals.is_some() {
                 first_normal + k as u32
             } else {
@@ -120,7 +151,27 @@ impl Builder<'_> {
             ));
         }
         self.normals.extend(mesh.normals.unwrap_or_default());
+        if unassigned > 0 {
+            self.warnings.push(format!(
+                "{}: {unassigned} triangles of {file} have no usemtl material: diffuse, albedo 0.8",
+                field("material")
+            ));
+        }
         Ok(())
+    }
+
+    /// The material of MTL material `mtl`: the scene's of the same name where it has one,
+    /// else `from_mtl`'s, added under that name.
+    fn library_material(&mut self, mtl: &tobj::Material) -> u32 {
+        if let Some(&id) = self.names.get(&mtl.name) {
+            return id;
+        }
+        let id = self.materials.len() as u32;
+        self.materials.push(from_mtl(mtl));
+        if !mtl.name.is_empty() {
+            self.names.insert(mtl.name.clone(), id);
+        }
+        id
     }
 
     /// Records the rigid motion `m` of object `object` (whose primitives are all added) about
