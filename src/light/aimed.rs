@@ -227,8 +227,8 @@ impl Light {
     }
 }
 
-/// Where photons are aimed: a bounding sphere around each object's specular primitives
-/// (exact for static spheres; over the whole shutter for moving objects; infinite planes are
+/// Where photons are aimed: a bounding sphere around each object's primitives of each
+/// specular material (exact for static spheres; over the whole shutter for moving objects; infinite planes are
 /// bounded by their lightmap region, `region`).
 pub fn specular_targets(
     prims: &[(Shape, PrimInfo)],
@@ -240,10 +240,21 @@ pub fn specular_targets(
     for run in crate::accel::object_runs(prims) {
         let (i, end) = (run.start, run.end);
         let object = prims[i].1.object;
-        // a mesh with materials from its MTL may be part glass, part diffuse: aim at the part
-        // that is specular
-        let specular = || prims[i..end].iter().filter(|p| is_specular(p.1.material));
-        if specular().next().is_some() {
+        // a mesh with materials from its MTL may be part glass, part mirror, part diffuse:
+        // aim at each specular material's part on its own
+        let mut materials: Vec<u32> = prims[i..end]
+            .iter()
+            .map(|p| p.1.material)
+            .filter(|&m| is_specular(m))
+            .collect();
+        materials.sort_unstable();
+        materials.dedup();
+        for material in materials {
+            let part = || {
+                prims[i..end]
+                    .iter()
+                    .filter(move |p| p.1.material == material)
+            };
             let target = match prims[i].0 {
                 Shape::Sphere(s) if !motions.iter().any(|(o, _)| *o == object) => Some(s),
                 Shape::Plane(p) => {
@@ -253,7 +264,7 @@ pub fn specular_targets(
                         radius: 0.5 * (q.edge_u + q.edge_v).length(),
                     })
                 }
-                _ => specular()
+                _ => part()
                     .filter_map(|p| p.0.aabb())
                     .reduce(|a, b| a.union(&b))
                     .map(|b| match motions.iter().find(|(o, _)| *o == object) {
