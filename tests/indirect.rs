@@ -30,6 +30,22 @@ fn enclosure(a: f32, indirect: bool) -> String {
     text
 }
 
+/// The indirect light of `s` from `photons` photons of `seed` (one shard), and its ledger.
+fn indirect(
+    s: &arvo::scene::Scene,
+    photons: u64,
+    seed: u64,
+) -> (arvo::lightmap::Lighting, arvo::light_pass::Ledger) {
+    let opts = LightPassOptions {
+        photons,
+        seed,
+        shard: (0, 1),
+    };
+    run_indirect(s, &opts, &|| {})
+        .expect("indirect light asked")
+        .expect("fits its budget")
+}
+
 /// The flux (W) a lighting holds in channel `c`: irradiance x area over its texels.
 fn stored_flux(lighting: &arvo::lightmap::Lighting, c: usize) -> f64 {
     let areas = &lighting.layout.areas;
@@ -51,14 +67,7 @@ fn a_closed_enclosure_holds_the_interreflection_series() {
     // those. The depth cap (256 segments) leaves at most 0.9^234 of a photon.
     for a in [0.5f32, 0.9] {
         let s = scene(&enclosure(a, true));
-        let opts = LightPassOptions {
-            photons: 1 << 18,
-            seed: 3,
-            shard: (0, 1),
-        };
-        let (lighting, ledger) = run_indirect(&s, &opts, &|| {})
-            .expect("indirect light asked")
-            .expect("fits its budget");
+        let (lighting, ledger) = indirect(&s, 1 << 18, 3);
         let (inflow, outflow) = ledger.totals();
         assert_eq!(inflow, outflow, "albedo {a}: the ledger balances exactly");
         let lm = &lighting.lightmap;
@@ -362,14 +371,7 @@ fn a_distance_field_enclosure_receives_and_passes_on_indirect_light() {
         "[render]\nwidth = 8\nheight = 8\n[lightmap]\ntexel_size = 0.05\nmax_depth = 256\n[camera]\nposition = [0.0, 0.0, 0.9]\nlook_at = [0.0, 0.0, -1.0]\nfov = 30.0\n[materials.wall]\ntype = \"diffuse\"\nalbedo = [{a}, {a}, {a}]\n[[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, 0.0]\nintensity = [1.0, 1.0, 1.0]\n[[shapes]]\ntype = \"sdf\"\nmaterial = \"wall\"\nsdf = {{ op = \"subtraction\", from = {{ op = \"box\", size = [2.4, 2.4, 2.4] }}, remove = {{ op = \"box\", size = [2.0, 2.0, 2.0] }} }}\n"
     );
     let s = scene(&text);
-    let opts = LightPassOptions {
-        photons: 1 << 17,
-        seed: 5,
-        shard: (0, 1),
-    };
-    let (lighting, ledger) = run_indirect(&s, &opts, &|| {})
-        .expect("indirect light asked")
-        .expect("fits its budget");
+    let (lighting, ledger) = indirect(&s, 1 << 17, 5);
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);
     let flux = stored_flux(&lighting, 0);
@@ -395,14 +397,7 @@ fn glass_and_dispersion_inside_the_enclosure_keep_the_series() {
     );
     let s = scene(&text);
     assert!(s.spectral, "the glass disperses");
-    let opts = LightPassOptions {
-        photons: 1 << 18,
-        seed: 9,
-        shard: (0, 1),
-    };
-    let (lighting, ledger) = run_indirect(&s, &opts, &|| {})
-        .expect("indirect light asked")
-        .expect("fits its budget");
+    let (lighting, ledger) = indirect(&s, 1 << 18, 9);
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);
     let want = 4.0 * PI * a as f64 / (1.0 - a as f64);
@@ -433,14 +428,7 @@ fn moving_objects_inside_the_enclosure_keep_the_series() {
         );
     let s = scene(&text);
     assert!(s.motion_blur, "the spheres move");
-    let opts = LightPassOptions {
-        photons: 1 << 18,
-        seed: 11,
-        shard: (0, 1),
-    };
-    let (lighting, ledger) = run_indirect(&s, &opts, &|| {})
-        .expect("indirect light asked")
-        .expect("fits its budget");
+    let (lighting, ledger) = indirect(&s, 1 << 18, 11);
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);
     let want = 4.0 * PI * a as f64 / (1.0 - a as f64);
@@ -524,14 +512,7 @@ fn diffuse_bounces_follow_the_shading_normal() {
         );
     }
     let s = scene(&text);
-    let opts = LightPassOptions {
-        photons: 1 << 18,
-        seed: 13,
-        shard: (0, 1),
-    };
-    let (lighting, ledger) = run_indirect(&s, &opts, &|| {})
-        .expect("indirect light asked")
-        .expect("fits its budget");
+    let (lighting, ledger) = indirect(&s, 1 << 18, 13);
     let (inflow, outflow) = ledger.totals();
     assert_eq!(inflow, outflow);
     let kept = a as f64 * (1.0 + lean.cos() as f64) / 2.0;

@@ -2,10 +2,8 @@
 //! wavefronts, the beams of a coarser wavefront as points) decides each patch's quadtree of
 //! texels (`lightmap::adaptive`), then the run's photons and wavefronts are shot into it.
 
-use super::emission::Emission;
-use super::tracer::{PhotonTracer, Texels};
-use super::wavefront::Wavefronts;
-use super::{BATCH, Ledger, LightPassOptions, shard_batches};
+use super::tracer::Texels;
+use super::{BATCH, Ledger, LightPassOptions, Sources, shard_batches};
 use crate::lightmap::adaptive::{self, Adaptive, PilotPoint};
 use crate::lightmap::{Layout, Lighting};
 use crate::scene::Scene;
@@ -36,15 +34,8 @@ pub(super) fn run_adaptive(
     adaptive: &Adaptive,
     batch_done: &(dyn Fn() + Sync),
 ) -> Result<(Lighting, Ledger), String> {
-    let wavefronts = (!indirect).then(|| Wavefronts::new(scene)).flatten();
-    let covered = |l: usize| wavefronts.as_ref().is_some_and(|w| w.covers(l));
-    let emission = Emission::new(scene, !indirect, covered);
-    let tracer = PhotonTracer {
-        scene,
-        emission: &emission,
-        layout,
-        indirect,
-    };
+    let sources = Sources::new(scene, indirect);
+    let tracer = sources.tracer(layout);
     let pilot = LightPassOptions {
         photons: pilot_photons(opts.photons),
         ..*opts
@@ -79,8 +70,8 @@ pub(super) fn run_adaptive(
         })
         .collect();
     let mut points = landed.concat();
-    if let Some(w) = &wavefronts {
-        let beams = w.pilot(layout, emission.quantum, &pilot);
+    if let Some(w) = &sources.wavefronts {
+        let beams = w.pilot(layout, sources.emission.quantum, &pilot);
         points.extend(beams.into_iter().filter(|p| refinable[p.patch as usize]));
     }
     let scale = opts.photons as f64 / pilot.photons.max(1) as f64;
@@ -88,15 +79,10 @@ pub(super) fn run_adaptive(
     let layout = layout.refine(trees)?;
     let texels = Texels::new(layout.texels());
     let mine = shard_batches(opts.photons, opts.shard);
-    let tracer = PhotonTracer {
-        layout: &layout,
-        ..tracer
-    };
-    let mut ledger = tracer.shoot_into(&texels, opts, mine.clone(), batch_done);
-    if let Some(w) = &wavefronts {
-        ledger = ledger.add(w.splat(&layout, &texels, emission.quantum, opts));
-    }
-    let lightmap = texels.into_lightmap(scene.hash, emission.quantum, opts, mine);
+    let ledger = sources
+        .tracer(&layout)
+        .shoot_into(&texels, opts, mine.clone(), batch_done);
+    let lightmap = texels.into_lightmap(scene.hash, sources.emission.quantum, opts, mine);
     let layout = Arc::new(layout);
     Ok((Lighting { layout, lightmap }, ledger))
 }

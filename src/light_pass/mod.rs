@@ -124,22 +124,13 @@ fn shoot_fixed(
     opts: &LightPassOptions,
     batch_done: &(dyn Fn() + Sync),
 ) -> (Lighting, Ledger) {
-    let wavefronts = (!indirect).then(|| Wavefronts::new(scene)).flatten();
-    let covered = |l: usize| wavefronts.as_ref().is_some_and(|w| w.covers(l));
-    let emission = Emission::new(scene, !indirect, covered);
-    let tracer = PhotonTracer {
-        scene,
-        emission: &emission,
-        layout,
-        indirect,
-    };
+    let sources = Sources::new(scene, indirect);
+    let tracer = sources.tracer(layout);
     let texels = Texels::new(layout.texels());
     let batches = shard_batches(opts.photons, opts.shard);
-    let mut ledger = tracer.shoot_into(&texels, opts, batches.clone(), batch_done);
-    if let Some(w) = &wavefronts {
-        ledger = ledger.add(w.splat(layout, &texels, emission.quantum, opts));
-    }
-    let lightmap = texels.into_lightmap(scene.hash, emission.quantum, opts, batches);
+    let ledger = tracer.shoot_into(&texels, opts, batches.clone(), batch_done);
+    let quantum = sources.emission.quantum;
+    let lightmap = texels.into_lightmap(scene.hash, quantum, opts, batches);
     let layout = Arc::clone(layout);
     (Lighting { layout, lightmap }, ledger)
 }
@@ -153,4 +144,39 @@ pub fn traced_batches(scene: &Scene, photons: u64, shard: (u64, u64)) -> u64 {
         None => 0,
     };
     mine.end - mine.start + pilot
+}
+
+/// One photon population's sources: how its photons leave the lights and, for caustic
+/// photons, the wavefronts that stand in for the lights they cover (whose photons are then
+/// not shot).
+struct Sources<'a> {
+    scene: &'a Scene,
+    indirect: bool,
+    emission: Emission<'a>,
+    wavefronts: Option<Wavefronts<'a>>,
+}
+
+impl<'a> Sources<'a> {
+    /// The caustic population of `scene`, or (`indirect`) its indirect one.
+    fn new(scene: &'a Scene, indirect: bool) -> Self {
+        let wavefronts = (!indirect).then(|| Wavefronts::new(scene)).flatten();
+        let covered = |l: usize| wavefronts.as_ref().is_some_and(|w| w.covers(l));
+        Sources {
+            scene,
+            indirect,
+            emission: Emission::new(scene, !indirect, covered),
+            wavefronts,
+        }
+    }
+
+    /// A tracer of these sources into `layout`'s texels.
+    fn tracer<'b>(&'b self, layout: &'b Layout) -> PhotonTracer<'b> {
+        PhotonTracer {
+            scene: self.scene,
+            emission: &self.emission,
+            wavefronts: self.wavefronts.as_ref(),
+            layout,
+            indirect: self.indirect,
+        }
+    }
 }

@@ -81,6 +81,8 @@ pub(super) struct PhotonTracer<'a> {
     pub(super) scene: &'a Scene,
     /// How photons leave the lights.
     pub(super) emission: &'a Emission<'a>,
+    /// The wavefronts that stand in for the lights they cover, if any.
+    pub(super) wavefronts: Option<&'a super::wavefront::Wavefronts<'a>>,
     /// The texels photons land in.
     pub(super) layout: &'a Layout,
     /// Indirect photons (diffuse bounces, stored after the first) rather than caustic ones.
@@ -105,7 +107,8 @@ fn scaled(n: [u64; 3], f: Vec3A) -> [u64; 3] {
 }
 
 impl PhotonTracer<'_> {
-    /// Traces `batches` in parallel into `texels`; their ledger.
+    /// Traces `batches` in parallel into `texels`, and this shard's part of the wavefronts;
+    /// their ledger.
     pub(super) fn shoot_into(
         &self,
         texels: &Texels,
@@ -124,6 +127,9 @@ impl PhotonTracer<'_> {
                 ledger
             })
             .reduce(Ledger::default, Ledger::add)
+            .add(self.wavefronts.map_or_else(Ledger::default, |w| {
+                w.splat(self.layout, texels, self.emission.quantum, opts)
+            }))
     }
 
     /// Traces the photons of batch `b` of `opts` from random stream `index`, handing each

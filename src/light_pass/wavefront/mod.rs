@@ -237,14 +237,19 @@ impl<'a> Wavefronts<'a> {
                 stats.vertices += more.len() as u64 * width;
                 rows.extend(more);
                 let at = |j: u64| &rows[(j - base) as usize];
-                // where the landing map bends at vertex (i, j), from its neighbours along
-                // the row and across it
-                let bent = |i: usize, j: u64| {
-                    let along = i > 0
-                        && i < cells as usize
-                        && run.bends(&at(j)[i - 1], &at(j)[i + 1], &at(j)[i]);
-                    along || (j > 0 && run.bends(&at(j - 1)[i], &at(j + 1)[i], &at(j)[i]))
-                };
+                // where the landing map bends at each vertex of the band's lower rows, from
+                // its neighbours along the row and across it (once per vertex)
+                let bends: Vec<bool> = (0..(end - start) * width)
+                    .into_par_iter()
+                    .map(|k| {
+                        let (i, j) = ((k % width) as usize, start + k / width);
+                        let along = i > 0
+                            && i < cells as usize
+                            && run.bends(&at(j)[i - 1], &at(j)[i + 1], &at(j)[i]);
+                        along || (j > 0 && run.bends(&at(j - 1)[i], &at(j + 1)[i], &at(j)[i]))
+                    })
+                    .collect();
+                let bent = |i: usize, j: u64| bends[((j - start) * width) as usize + i];
                 let (l, st, pts) = (0..(end - start) * cells)
                     .into_par_iter()
                     .map(|k| {
@@ -427,32 +432,29 @@ impl Run<'_> {
                             let ls = [l, a, b];
                             let flux = l.flux + a.flux + b.flux;
                             let tri = ls.map(|l| (l.u as f64, l.v as f64));
+                            let centre = (
+                                ((tri[0].0 + tri[1].0 + tri[2].0) / 3.0) as f32,
+                                ((tri[0].1 + tri[1].1 + tri[2].1) / 3.0) as f32,
+                            );
                             if let Sink::Pilot = self.sink {
                                 let q = quanta(flux, 1.0);
-                                let centre = |f: fn(&(f64, f64)) -> f64| {
-                                    (tri.iter().map(f).sum::<f64>() / 3.0) as f32
-                                };
                                 out.points.push(PilotPoint {
                                     patch: l.patch as u32,
-                                    u: centre(|t| t.0),
-                                    v: centre(|t| t.1),
+                                    u: centre.0,
+                                    v: centre.1,
                                     flux: q.iter().sum(),
                                 });
                                 book(&mut ledger.deposited, &mut ledger.emitted, q);
                                 continue;
                             }
                             let covered = coverage::cover(self.layout, l.patch, tri, pieces);
-                            let total: f64 = pieces.iter().map(|p| p.1).sum();
+                            let mut total: f64 = pieces.iter().map(|p| p.1).sum();
                             if !covered || total.is_nan() || total <= 1e-24 {
-                                let centre = |i: usize| {
-                                    ((tri[0].0 + tri[1].0 + tri[2].0) / 3.0) as f32 * (1 - i) as f32
-                                        + ((tri[0].1 + tri[1].1 + tri[2].1) / 3.0) as f32 * i as f32
-                                };
-                                let at = self.layout.texel(l.patch, l.local, centre(0), centre(1));
+                                let at = self.layout.texel(l.patch, l.local, centre.0, centre.1);
                                 pieces.clear();
                                 pieces.push((at, 1.0));
+                                total = 1.0;
                             }
-                            let total: f64 = pieces.iter().map(|p| p.1).sum();
                             for &(texel, area) in pieces.iter() {
                                 let q = quanta(flux, area / total);
                                 if let Sink::Texels(texels) = self.sink {
