@@ -263,14 +263,20 @@ fn every_rendering_command_takes_the_same_image_options() {
         "--reference-photons",
         "100000",
     ];
-    args.extend(image.iter().filter(|a| **a != "--fixed-texels"));
-    let o = arvo(&args);
-    assert!(
-        o.status.success(),
-        "sweep: {}",
-        String::from_utf8_lossy(&o.stderr)
+    // the lightmap flags reach every curve: with --no-indirect the sweep's two-pass scenes
+    // have no indirect light (glass_ball asks for it), so it judges them against the model
+    args.extend(
+        image
+            .iter()
+            .filter(|a| **a != "--fixed-texels" && **a != "--quiet"),
     );
+    args.push("--no-indirect");
+    let o = arvo(&args);
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "sweep: {log}");
     assert_eq!(size(&sw.join("truth.exr")), (24, 16));
+    assert!(log.contains("caustic pixels"), "{log}");
+    assert!(!log.contains("indirect light on"), "{log}");
 }
 
 #[test]

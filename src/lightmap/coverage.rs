@@ -16,19 +16,28 @@ struct Polygon {
 }
 
 impl Polygon {
-    /// The part on the `keep` side of the line `axis = at` (axis 0: u, 1: v; `above`: keep
-    /// the coordinates >= at).
-    fn clip(&self, axis: usize, at: f64, above: bool) -> Polygon {
+    /// The triangle `t`.
+    fn triangle(t: [(f64, f64); 3]) -> Polygon {
+        let mut v = [(0.0, 0.0); MAX_VERTICES];
+        v[..3].copy_from_slice(&t);
+        Polygon { v, n: 3 }
+    }
+
+    /// The part on the kept side of the line `AXIS = at` (0: u, 1: v; `ABOVE`: keep the
+    /// coordinates >= at).
+    #[inline]
+    fn clip<const AXIS: usize, const ABOVE: bool>(&self, at: f64) -> Polygon {
         let side = |p: (f64, f64)| {
-            let x = if axis == 0 { p.0 } else { p.1 };
-            if above { x - at } else { at - x }
+            let x = if AXIS == 0 { p.0 } else { p.1 };
+            if ABOVE { x - at } else { at - x }
         };
         let mut out = Polygon {
             v: [(0.0, 0.0); MAX_VERTICES],
             n: 0,
         };
         for i in 0..self.n {
-            let (a, b) = (self.v[i], self.v[(i + 1) % self.n]);
+            let j = if i + 1 == self.n { 0 } else { i + 1 };
+            let (a, b) = (self.v[i], self.v[j]);
             let (da, db) = (side(a), side(b));
             if da >= 0.0 && out.n < MAX_VERTICES {
                 out.v[out.n] = a;
@@ -46,12 +55,21 @@ impl Polygon {
         out
     }
 
-    /// The part inside the box `[u0, v0, u1, v1]`.
-    fn within(&self, r: [f64; 4]) -> Polygon {
-        self.clip(0, r[0], true)
-            .clip(0, r[2], false)
-            .clip(1, r[1], true)
-            .clip(1, r[3], false)
+    /// The part between the lines `AXIS = lo` and `AXIS = hi`; itself where its bounds `b`
+    /// lie between them already (clipping would keep every vertex as it is).
+    #[inline]
+    fn band<const AXIS: usize>(&self, b: [f64; 4], lo: f64, hi: f64) -> Polygon {
+        if b[AXIS] >= lo && b[AXIS + 2] <= hi {
+            *self
+        } else {
+            self.clip::<AXIS, true>(lo).clip::<AXIS, false>(hi)
+        }
+    }
+
+    /// The part inside the box `r` = [u0, v0, u1, v1], given its own bounds `b`.
+    fn within(&self, b: [f64; 4], r: [f64; 4]) -> Polygon {
+        let p = self.band::<0>(b, r[0], r[2]);
+        p.clip::<1, true>(r[1]).clip::<1, false>(r[3])
     }
 
     /// Unsigned area (shoelace).
@@ -91,30 +109,35 @@ pub fn cover(
 ) -> bool {
     out.clear();
     let p = &layout.patches[patch];
-    let mut v = [(0.0, 0.0); MAX_VERTICES];
-    v[..3].copy_from_slice(&tri);
-    let poly = Polygon { v, n: 3 }.within([0.0, 0.0, 1.0, 1.0]);
+    let (w, h) = match p.mapping {
+        _ if p.tree.is_some() => (1, 1),
+        Mapping::Grid { w, h } => (w, h),
+        Mapping::CubeFace { n } => (n, n),
+        Mapping::Triangles { .. } => return false,
+    };
+    let whole = Polygon::triangle(tri);
+    let poly = whole.band::<0>(whole.bounds(), 0.0, 1.0);
+    let poly = poly.band::<1>(poly.bounds(), 0.0, 1.0);
+    if poly.n == 0 {
+        return true;
+    }
+    let b = poly.bounds();
+    let inside = |r: [f64; 4]| b[0] >= r[0] && b[2] <= r[2] && b[1] >= r[1] && b[3] <= r[3];
     if let Some(tree) = &p.tree {
-        if poly.n == 0 {
-            return true;
-        }
-        // most beams lie in one leaf; else nodes are passed over by bounds, and only the
-        // leaves the bounds meet are clipped
-        let b = poly.bounds();
+        // most beams lie in one leaf; else only the leaves the bounds meet are clipped
         let centre = (0.5 * (b[0] + b[2]) as f32, 0.5 * (b[1] + b[3]) as f32);
         let (leaf, r) = tree.leaf_rect(centre.0, centre.1);
-        if b[0] >= r[0] && b[2] <= r[2] && b[1] >= r[1] && b[3] <= r[3] {
+        if inside(r) {
             out.push((p.first + leaf, poly.area()));
             return true;
         }
-        tree.visit(|r, leaf| {
+        tree.visit_near(b, |r, leaf| {
             let meets = b[0] < r[2] && b[2] > r[0] && b[1] < r[3] && b[3] > r[1];
             if let (true, Some(l)) = (meets, leaf) {
-                let inside = b[0] >= r[0] && b[2] <= r[2] && b[1] >= r[1] && b[3] <= r[3];
-                let area = if inside {
+                let area = if inside(r) {
                     poly.area()
                 } else {
-                    poly.within(r).area()
+                    poly.within(b, r).area()
                 };
                 if area > 0.0 {
                     out.push((p.first + l, area));
@@ -124,28 +147,15 @@ pub fn cover(
         });
         return true;
     }
-    let (w, h) = match p.mapping {
-        Mapping::Grid { w, h } => (w, h),
-        Mapping::CubeFace { n } => (n, n),
-        Mapping::Triangles { .. } => return false,
-    };
-    if poly.n == 0 {
-        return true;
-    }
-    let b = poly.bounds();
     let index = |x: f64, n: u32| ((x * n as f64).floor().max(0.0) as u32).min(n - 1);
     for y in index(b[1], h)..=index(b[3], h) {
-        let row = poly
-            .clip(1, y as f64 / h as f64, true)
-            .clip(1, (y + 1) as f64 / h as f64, false);
+        let row = poly.band::<1>(b, y as f64 / h as f64, (y + 1) as f64 / h as f64);
         if row.n == 0 {
             continue;
         }
         let rb = row.bounds();
         for x in index(rb[0], w)..=index(rb[2], w) {
-            let piece =
-                row.clip(0, x as f64 / w as f64, true)
-                    .clip(0, (x + 1) as f64 / w as f64, false);
+            let piece = row.band::<0>(rb, x as f64 / w as f64, (x + 1) as f64 / w as f64);
             if piece.n > 0 {
                 out.push((p.first + (y * w + x) as usize, piece.area()));
             }
@@ -160,9 +170,7 @@ mod tests {
 
     #[test]
     fn pieces_of_a_clipped_triangle_add_up_to_its_area() {
-        let mut v = [(0.0, 0.0); MAX_VERTICES];
-        v[..3].copy_from_slice(&[(0.13, 0.21), (0.87, 0.34), (0.41, 0.95)]);
-        let tri = Polygon { v, n: 3 };
+        let tri = Polygon::triangle([(0.13, 0.21), (0.87, 0.34), (0.41, 0.95)]);
         let whole = tri.area();
         let mut sum = 0.0;
         for y in 0..7 {
@@ -173,7 +181,7 @@ mod tests {
                     (x + 1) as f64 / 5.0,
                     (y + 1) as f64 / 7.0,
                 ];
-                sum += tri.within(r).area();
+                sum += tri.within(tri.bounds(), r).area();
             }
         }
         assert!(

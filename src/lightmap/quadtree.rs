@@ -57,10 +57,11 @@ impl Cell {
 
     /// Its (u0, v0, u1, v1) rectangle in a tree with `w` x `h` roots.
     pub fn rect(self, w: u32, h: u32) -> [f64; 4] {
-        // 2^depth without powi's call (a hostile file's tree may be deeper than 63 levels)
+        // 2^depth exactly, from its exponent bits (a hostile file's tree may be deeper than
+        // 63 levels; past f64's range it is infinite, as powi's)
         let scale = match self.depth {
-            0..=62 => (1u64 << self.depth) as f64,
-            d => 2f64.powi(d as i32),
+            0..=1023 => f64::from_bits((1023 + self.depth as u64) << 52),
+            _ => f64::INFINITY,
         };
         let (sx, sy) = (w as f64 * scale, h as f64 * scale);
         [
@@ -134,11 +135,36 @@ impl Quadtree {
         self.depth
     }
 
-    /// Walks the tree from the roots down: `enter(rect, leaf)` gets each node's rect
-    /// (u0, v0, u1, v1) and, for a leaf, its index; where it returns false the node's
-    /// children are skipped.
-    pub fn visit(&self, mut enter: impl FnMut([f64; 4], Option<usize>) -> bool) {
-        self.walk(|cell, leaf| enter(cell.rect(self.w, self.h), leaf));
+    /// Walks the trees of the roots that may meet the box `b` (u0, v0, u1, v1), in root
+    /// order and from each root down: `enter(rect, leaf)` gets each node's rect and, for a
+    /// leaf, its index; where it returns false the node's children are skipped. Roots whose
+    /// cells lie a whole cell or more outside `b` are skipped unvisited.
+    pub fn visit_near(&self, b: [f64; 4], mut enter: impl FnMut([f64; 4], Option<usize>) -> bool) {
+        let range = |lo: f64, hi: f64, n: u32| {
+            let at = |x: f64| (x * n as f64).floor().clamp(0.0, n as f64) as u32;
+            at(lo).saturating_sub(1)..(at(hi) + 2).min(n)
+        };
+        for y in range(b[1], b[3], self.h) {
+            for x in range(b[0], b[2], self.w) {
+                let cell = Cell { depth: 0, x, y };
+                self.walk(
+                    self.nodes[(y * self.w + x) as usize],
+                    cell,
+                    &mut |c, leaf| enter(c.rect(self.w, self.h), leaf),
+                );
+            }
+        }
+    }
+
+    /// Walks the tree below one node (`node`, its entry in `nodes`, at `cell`), parents
+    /// first: `enter(cell, leaf)` as in `visit_near`, with each node's cell.
+    fn walk(&self, node: u32, cell: Cell, enter: &mut impl FnMut(Cell, Option<usize>) -> bool) {
+        let leaf = (node & LEAF != 0).then_some((node & !LEAF) as usize);
+        if enter(cell, leaf) && leaf.is_none() {
+            for (q, child) in cell.children().into_iter().enumerate() {
+                self.walk(self.nodes[node as usize + q], child, enter);
+            }
+        }
     }
 
     /// Every leaf's cell, in texel order.
@@ -151,36 +177,20 @@ impl Quadtree {
             };
             self.leaves()
         ];
-        self.walk(|cell, leaf| {
-            if let Some(l) = leaf {
-                out[l] = cell;
-            }
-            true
-        });
-        out
-    }
-
-    /// `visit` with each node's cell.
-    fn walk(&self, mut enter: impl FnMut(Cell, Option<usize>) -> bool) {
-        let mut stack: Vec<(u32, Cell)> = (0..self.w * self.h)
-            .rev()
-            .map(|r| {
-                let cell = Cell {
-                    depth: 0,
-                    x: r % self.w,
-                    y: r / self.w,
-                };
-                (self.nodes[r as usize], cell)
-            })
-            .collect();
-        while let Some((node, cell)) = stack.pop() {
-            let leaf = (node & LEAF != 0).then_some((node & !LEAF) as usize);
-            if enter(cell, leaf) && leaf.is_none() {
-                for (q, child) in cell.children().into_iter().enumerate().rev() {
-                    stack.push((self.nodes[node as usize + q], child));
+        for r in 0..self.w * self.h {
+            let root = Cell {
+                depth: 0,
+                x: r % self.w,
+                y: r / self.w,
+            };
+            self.walk(self.nodes[r as usize], root, &mut |cell, leaf| {
+                if let Some(l) = leaf {
+                    out[l] = cell;
                 }
-            }
+                true
+            });
         }
+        out
     }
 
     /// The leaf holding (u, v) (clamped into the patch) and its level.

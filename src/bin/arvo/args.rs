@@ -82,7 +82,7 @@ pub struct AdaptiveArgs {
     #[arg(long)]
     pub no_indirect: bool,
     /// Caustic wavefronts instead of random photons for point, spot and directional lights
-    /// (deterministic beams, no noise), as `[lightmap] wavefront = true`; fixed texels only.
+    /// (deterministic beams, no noise), as `[lightmap] wavefront = true`.
     #[arg(long, conflicts_with = "no_wavefront")]
     pub wavefront: bool,
     /// Random photons for every light, as `[lightmap] wavefront = false`.

@@ -15,9 +15,10 @@ pub fn run(args: &SweepArgs) -> Result<()> {
     }
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     let quiet = args.common.quiet;
+    // each curve sets its own texels and wavefronts; --no-indirect reaches them all
     let at = |texel_size: Option<f32>| Overrides {
         texel_size,
-        ..args.image.overrides()
+        ..args.image.overrides().with(args.adaptive.overrides())
     };
     let base = load_scene(&args.scene, &at(None), quiet)?;
     let (width, height) = (base.settings.width, base.settings.height);

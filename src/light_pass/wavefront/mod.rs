@@ -24,7 +24,7 @@ use crate::sampling::mix64;
 use crate::scene::Scene;
 use glam::DVec3;
 use rayon::prelude::*;
-use trace::{ABSORBED, CAPPED, DROPPED, ESCAPED, LOSSES, PRUNED, Tracer, Vertex};
+use trace::{ABSORBED, CAPPED, DROPPED, ESCAPED, LOSSES, Landing, PRUNED, Tracer, Vertex};
 
 /// Rows of base cells traced and deposited together (one parallel step each).
 const BAND: u64 = 16;
@@ -34,8 +34,8 @@ pub const MAX_LEVELS: u32 = 3;
 /// before it is split: smaller disagreements (faint branches crossing the pruning threshold
 /// or a boundary) go to points at once.
 const SPLIT_SHARE: f64 = 1e-2;
-/// How far (in finest texels of the landing patch) a vertex's landing may stray from the
-/// midpoint of its neighbours' before the triangles there are split.
+/// How far (in texels of the landing patch, where it lands) a vertex's landing may stray
+/// from the midpoint of its neighbours' before the triangles there are split.
 const BEND: f64 = 2.0;
 /// Share of a vertex's landed flux a branch needs for its bending to count.
 const BEND_SHARE: f64 = 1e-2;
@@ -318,10 +318,10 @@ impl Run<'_> {
     }
 
     /// Whether a branch that vertices `a` and `b` share lands, at the vertex `m` halfway
-    /// between them, further from the midpoint of their landings than `BEND` of its patch's
-    /// finest texel: the map from the emission square to the patch bends there (toward a
-    /// focus or a fold), and uniform beams would blur it. Faint branches (under `BEND_SHARE`
-    /// of the vertex's landed flux) do not count.
+    /// between them, further from the midpoint of their landings than `BEND` texels of its
+    /// patch where it lands: the map from the emission square to the patch bends there
+    /// (toward a focus or a fold), and uniform beams would blur it. Faint branches (under
+    /// `BEND_SHARE` of the vertex's landed flux) do not count.
     fn bends(&self, a: &Vertex, b: &Vertex, m: &Vertex) -> bool {
         let landed: f64 = m.landings.iter().map(|l| l.flux.max_element()).sum();
         m.landings.iter().any(|l| {
@@ -330,26 +330,24 @@ impl Run<'_> {
             };
             let du = l.u as f64 - 0.5 * (x.u as f64 + y.u as f64);
             let dv = l.v as f64 - 0.5 * (x.v as f64 + y.v as f64);
-            l.flux.max_element() > BEND_SHARE * landed
-                && du.hypot(dv) > BEND * self.finest_texel(l.patch)
+            l.flux.max_element() > BEND_SHARE * landed && du.hypot(dv) > BEND * self.texel_at(l)
         })
     }
 
-    /// The side (in the patch's (u, v)) of patch `patch`'s finest texels: its grid's, or an
-    /// adaptive tree's at `FINER` levels below it.
-    fn finest_texel(&self, patch: usize) -> f64 {
-        let p = &self.layout.patches[patch];
+    /// The side (in the patch's (u, v), the shorter one) of the texel that landing `l`
+    /// falls in: its grid's, or its adaptive tree's leaf there.
+    fn texel_at(&self, l: &Landing) -> f64 {
+        let p = &self.layout.patches[l.patch];
+        if let Some(tree) = &p.tree {
+            let (_, r) = tree.leaf_rect(l.u, l.v);
+            return (r[2] - r[0]).min(r[3] - r[1]);
+        }
         let n = match p.mapping {
             crate::lightmap::Mapping::Grid { w, h } => w.max(h),
             crate::lightmap::Mapping::CubeFace { n }
             | crate::lightmap::Mapping::Triangles { n, .. } => n,
         };
-        let finer = if p.tree.is_some() {
-            1 << crate::lightmap::FINER
-        } else {
-            1
-        };
-        1.0 / (n as f64 * finer as f64)
+        1.0 / n as f64
     }
 
     /// Deposits the triangle `p` of the emission square whose vertices are `v`, split down
