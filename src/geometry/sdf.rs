@@ -72,6 +72,8 @@ pub struct SdfTree {
     pub bounds: Option<Aabb>,
     /// Per node, the divisor that keeps its value a distance bound (1 where none is needed).
     divisors: Vec<f32>,
+    /// Per node, its first child's bounds where it is a repetition of a bounded child.
+    repeated: Vec<Option<Aabb>>,
 }
 
 /// Most sphere-tracing steps of one ray before it counts as a miss.
@@ -86,6 +88,7 @@ impl SdfTree {
     pub fn new(nodes: Vec<SdfNode>, root: usize) -> Self {
         let mut t = SdfTree {
             divisors: vec![1.0; nodes.len()],
+            repeated: vec![None; nodes.len()],
             nodes,
             root,
             bounds: None,
@@ -93,6 +96,9 @@ impl SdfTree {
         // children come before parents, so each divisor can use its child's bounds
         for i in 0..t.nodes.len() {
             t.divisors[i] = t.divisor(i);
+            if let SdfNode::Repeat { child, .. } = t.nodes[i] {
+                t.repeated[i] = t.node_bounds(child);
+            }
         }
         // padded, so a ray never starts its march on a surface lying on the bounds
         t.bounds = t.node_bounds(root).map(|b| {
@@ -180,12 +186,27 @@ impl SdfTree {
                     cells(p.y, period.y, n(1)),
                     cells(p.z, period.z, n(2)),
                 );
+                // the own copy first; a neighbour only where its bounds lie nearer than the
+                // best value so far (its distance is at least theirs, so the minimum stays a
+                // distance bound and keeps its sign)
                 let axis = |c: f32| if c == 0.0 { 1 } else { 3 };
-                let mut best = f32::INFINITY;
-                for x in &xs[..axis(period.x)] {
-                    for y in &ys[..axis(period.y)] {
-                        for z in &zs[..axis(period.z)] {
-                            best = best.min(self.eval_node(*child, Vec3A::new(*x, *y, *z)));
+                let own = |c: f32| if c == 0.0 { 0 } else { 1 };
+                let mut best = self.eval_node(
+                    *child,
+                    Vec3A::new(xs[own(period.x)], ys[own(period.y)], zs[own(period.z)]),
+                );
+                let bounds = self.repeated[i];
+                for (a, x) in xs[..axis(period.x)].iter().enumerate() {
+                    for (b, y) in ys[..axis(period.y)].iter().enumerate() {
+                        for (c, z) in zs[..axis(period.z)].iter().enumerate() {
+                            let q = Vec3A::new(*x, *y, *z);
+                            let mine = (a, b, c) == (own(period.x), own(period.y), own(period.z));
+                            let far = bounds.is_some_and(|bb| {
+                                (bb.min - q).max(q - bb.max).max(Vec3A::ZERO).length() >= best
+                            });
+                            if !mine && !far {
+                                best = best.min(self.eval_node(*child, q));
+                            }
                         }
                     }
                 }
