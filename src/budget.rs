@@ -39,6 +39,15 @@ pub struct Choice {
     pub left_seconds: f64,
 }
 
+impl Choice {
+    /// Gives `scene` the chosen photons, spp and shadow rays per area light.
+    pub fn apply(&self, scene: &mut Scene) {
+        scene.light.photons = self.photons;
+        scene.settings.spp = self.spp;
+        scene.settings.light_samples = self.light_samples;
+    }
+}
+
 /// Chooses photons and spp so that the render of `scene` ends about `seconds` after `start`
 /// (scene loading included): `shoot` when it runs a light pass, keeping `photons` or `spp`
 /// where they are given. The eye pass keeps the scene's spp while that takes at most half of

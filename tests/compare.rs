@@ -152,10 +152,18 @@ fn sweep_writes_csv_json_and_charts() {
     );
     assert_eq!(
         methods.iter().filter(|m| m.starts_with("two-pass")).count(),
-        5,
-        "three fixed lightmap resolutions, wavefronts and the adaptive one: {methods:?}"
+        6,
+        "three fixed lightmap resolutions, wavefronts, the adaptive one and time budgets: {methods:?}"
     );
     assert!(methods.contains("two-pass (adaptive)") && methods.contains("two-pass (wavefront)"));
+    // the time-budget curve's first run (250 ms) ends near its budget: probes, light pass
+    // and eye pass within 2 s even on a busy machine
+    let first = csv
+        .lines()
+        .find(|l| l.starts_with("two-pass (--seconds),250,ms,"))
+        .expect("the time-budget curve's first run");
+    let seconds: f64 = first.split(',').nth(3).unwrap().parse().unwrap();
+    assert!(seconds > 0.0 && seconds < 2.0, "{first}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
     assert!(json["runs"].as_array().unwrap().len() >= 8);

@@ -19,6 +19,9 @@ pub enum Method {
     /// budget, and the indirect light and the lights wavefronts do not cover get 4 photons
     /// per vertex.
     Wavefront,
+    /// Two-pass as `render --seconds` makes it: the budget is the wall time in milliseconds,
+    /// split between the passes by the time-budget probes (`budget::choose`).
+    TimeBudget,
     /// Plain raytracing: no lightmap.
     ForwardOnly,
     /// Light tracing (the reference integrator whose error is the common target).
@@ -34,6 +37,7 @@ impl Method {
             Method::FixedTexels(size) => format!("two-pass (texel {:.2} mm)", size * 1000.0),
             Method::Adaptive => "two-pass (adaptive)".into(),
             Method::Wavefront => "two-pass (wavefront)".into(),
+            Method::TimeBudget => "two-pass (--seconds)".into(),
             Method::ForwardOnly => "forward-only".into(),
             Method::LightTracing => "light tracing".into(),
             Method::PathTracing => "path tracing".into(),
@@ -42,6 +46,15 @@ impl Method {
 
     /// True for the two-pass curves.
     pub fn is_two_pass(&self) -> bool {
+        matches!(
+            self,
+            Method::FixedTexels(_) | Method::Adaptive | Method::Wavefront | Method::TimeBudget
+        )
+    }
+
+    /// True for the curves whose budget counts photons or vertices of a light pass (the
+    /// photon and memory charts' x axis).
+    pub fn counts_light(&self) -> bool {
         matches!(
             self,
             Method::FixedTexels(_) | Method::Adaptive | Method::Wavefront
@@ -53,6 +66,7 @@ impl Method {
         match self {
             Method::FixedTexels(_) | Method::Adaptive => 10_000,
             Method::Wavefront => 4096,
+            Method::TimeBudget => 250,
             Method::LightTracing => 100_000,
             Method::ForwardOnly | Method::PathTracing => 1,
         }
@@ -63,6 +77,7 @@ impl Method {
         match self {
             Method::ForwardOnly | Method::PathTracing => "spp",
             Method::Wavefront => "vertices",
+            Method::TimeBudget => "ms",
             _ => "photons",
         }
     }
@@ -86,6 +101,23 @@ impl Method {
                     shard: (0, 1),
                 };
                 let r = two_pass(scene, &opts, &Silent)?;
+                let layout = &r.lighting.as_ref().expect("two-pass lighting").layout;
+                (r.image, crate::lightmap::adaptive::bytes(layout))
+            }
+            Method::TimeBudget => {
+                let start = std::time::Instant::now();
+                let settings = scene.settings;
+                let seconds = budget as f64 / 1000.0;
+                let choice = crate::budget::choose(scene, true, (None, None), seconds, start)?;
+                choice.apply(scene);
+                let opts = LightPassOptions {
+                    photons: choice.photons,
+                    seed,
+                    shard: (0, 1),
+                };
+                let r = two_pass(scene, &opts, &Silent);
+                scene.settings = settings;
+                let r = r?;
                 let layout = &r.lighting.as_ref().expect("two-pass lighting").layout;
                 (r.image, crate::lightmap::adaptive::bytes(layout))
             }

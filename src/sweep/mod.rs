@@ -226,8 +226,9 @@ pub fn run(
 
 /// The curves to sweep, each with its own scene: two-pass at twice, once and half the scene's
 /// texel size (a size the texel budget coarsened onto one already planned is left out), with
-/// wavefronts (adaptive texels), and adaptive (on `base`, the scene as loaded); then, unless two-pass only, forward-only, light
-/// tracing and path tracing.
+/// wavefronts (adaptive texels), adaptive (on `base`, the scene as loaded) and the scene as
+/// loaded under time budgets (`render --seconds`); then, unless two-pass only, forward-only,
+/// light tracing and path tracing.
 fn plan(
     scene_at: &dyn Fn(Option<f32>) -> Result<Scene>,
     mut base: Scene,
@@ -259,6 +260,7 @@ fn plan(
     base.light.adaptive = Some(opts.adaptive);
     base.light.wavefront = None;
     plan.push((Method::Adaptive, base));
+    plan.push((Method::TimeBudget, scene_at(None)?));
     if !opts.two_pass_only {
         for m in [
             Method::ForwardOnly,

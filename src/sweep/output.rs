@@ -78,7 +78,7 @@ pub fn write(sweep: &Sweep, dir: &Path, title: &str) -> Result<()> {
         let two_pass_only = stem == "chart_photons" || stem == "chart_memory";
         let curves: Vec<crate::chart::Curve> = curves(&sweep.runs)
             .into_iter()
-            .filter(|kind| !two_pass_only || kind.is_two_pass())
+            .filter(|kind| !two_pass_only || kind.counts_light())
             .map(|kind| crate::chart::Curve {
                 points: sweep
                     .runs

@@ -133,9 +133,7 @@ fn budget(
     let shoot = !args.forward_only && args.lightmaps.is_none();
     let given = (args.photons, args.image.spp);
     let c = pool.install(|| arvo::budget::choose(scene, shoot, given, seconds, began))?;
-    scene.light.photons = c.photons;
-    scene.settings.spp = c.spp;
-    scene.settings.light_samples = c.light_samples;
+    c.apply(scene);
     scene
         .settings
         .validate()
