@@ -340,3 +340,91 @@ fn wavefronts_into_adaptive_texels_give_each_leaf_its_exact_irradiance() {
         "worst relative error {worst:.2e} over {checked} leaves of depths {depths:?}"
     );
 }
+
+#[test]
+fn a_parabolic_mirror_mesh_focuses_the_beam_into_the_texels_at_its_focus() {
+    // A paraboloid mirror y = r^2 / 4f (f = 0.5 m, aperture 0.4 m; an OBJ mesh of 24 rings
+    // of 48 vertices with the surface's own vertex normals, reflectance 0.9) under a
+    // directional beam of 1 W/m^2 along its axis. A 10.5 cm diffuse card faces down at the
+    // focal plane (21 x 21 texels of 5 mm, the focus in the middle of the centre one). Every
+    // ray the mirror catches reflects through the focus, so the 3 x 3 texels around it hold
+    // the reflectance times the beam's flux over the mirror's aperture (its 48-gon) less the
+    // card's own shadow, exact to 1e-3, and the rest of the card next to nothing.
+    let (f, a, rings, segments) = (0.5f64, 0.4f64, 24usize, 48usize);
+    let mut obj = String::from("v 0 0 0\nvn 0 1 0\n");
+    for i in 1..=rings {
+        let r = a * i as f64 / rings as f64;
+        for j in 0..segments {
+            let phi = 2.0 * std::f64::consts::PI * j as f64 / segments as f64;
+            let (x, z) = (r * phi.cos(), r * phi.sin());
+            let n = glam::DVec3::new(-x / (2.0 * f), 1.0, -z / (2.0 * f)).normalize();
+            obj += &format!(
+                "v {x} {} {z}\nvn {} {} {}\n",
+                r * r / (4.0 * f),
+                n.x,
+                n.y,
+                n.z
+            );
+        }
+    }
+    // vertex k of ring i (1-based in the OBJ; ring 0 is the apex)
+    let at = |i: usize, j: usize| {
+        if i == 0 {
+            1
+        } else {
+            2 + (i - 1) * segments + j % segments
+        }
+    };
+    for i in 0..rings {
+        for j in 0..segments {
+            let (a0, b0, a1, b1) = (at(i, j), at(i, j + 1), at(i + 1, j), at(i + 1, j + 1));
+            obj += &format!("f {a0}//{a0} {a1}//{a1} {b1}//{b1}\n");
+            if i > 0 {
+                obj += &format!("f {a0}//{a0} {b1}//{b1} {b0}//{b0}\n");
+            }
+        }
+    }
+    let dir = common::temp_dir("parabolic-mirror");
+    let path = dir.join("paraboloid.obj");
+    std::fs::write(&path, obj).unwrap();
+    let card = 0.105;
+    let text = format!(
+        "[render]\nwidth = 8\nheight = 8\n[lightmap]\ntexel_size = 0.005\nindirect = false\nwavefront = true\nwavefront_vertices = {}\n[camera]\nposition = [0.0, 1.0, 3.0]\nlook_at = [0.0, 0.3, 0.0]\nfov = 40.0\n[materials.white]\ntype = \"diffuse\"\nalbedo = [0.8, 0.8, 0.8]\n[materials.mirror]\ntype = \"mirror\"\nreflectance = [0.9, 0.9, 0.9]\n[[shapes]]\ntype = \"quad\"\nmaterial = \"white\"\norigin = [{h}, {f}, {m}]\nedge_u = [{c}, 0.0, 0.0]\nedge_v = [0.0, 0.0, {c}]\n[[shapes]]\ntype = \"mesh\"\nmaterial = \"mirror\"\nfile = \"{}\"\n[[lights]]\ntype = \"directional\"\ndirection = [0.0, -1.0, 0.0]\nirradiance = [1.0, 1.0, 1.0]\n",
+        1 << 20,
+        path.display(),
+        h = -card / 2.0,
+        m = -card / 2.0,
+        c = card,
+    );
+    let lighting = shoot_balanced(&text);
+    let layout = &lighting.layout;
+    let e = lighting.lightmap.irradiance(&layout.areas);
+    // the card's side that faces the mirror: the one that received light
+    let flux = |p: &arvo::lightmap::Patch| -> Vec<f64> {
+        (0..p.texels())
+            .map(|t| e[p.first + t].x as f64 * layout.areas[p.first + t] as f64)
+            .collect()
+    };
+    let lit = layout
+        .patches
+        .iter()
+        .filter(|p| p.surface.contains("shapes[0]"))
+        .map(flux)
+        .max_by(|x, y| x.iter().sum::<f64>().total_cmp(&y.iter().sum::<f64>()))
+        .expect("the card's patches");
+    assert_eq!(lit.len(), 21 * 21);
+    let aperture =
+        0.5 * segments as f64 * a * a * (2.0 * std::f64::consts::PI / segments as f64).sin();
+    let want = 0.9 * (aperture - card * card);
+    let focus: f64 = (9..12)
+        .flat_map(|y| (9..12).map(move |x| y * 21 + x))
+        .map(|t| lit[t])
+        .sum();
+    let rest = lit.iter().sum::<f64>() - focus;
+    assert!(
+        (focus / want - 1.0).abs() < 1e-3,
+        "focus texels {focus:.6} W against {want:.6} W ({:+.2e})",
+        focus / want - 1.0
+    );
+    assert!(rest < 1e-3 * want, "{rest:.3e} W outside the focus texels");
+}
