@@ -181,7 +181,7 @@ pub fn shoot_indirect(
     if scene.indirect_layout.is_none() {
         return Ok(None);
     }
-    let batches = light_pass::traced_batches(scene, opts.photons, opts.shard);
+    let batches = light_pass::traced_batches(scene, opts.photons, true, opts.shard);
     progress.start("indirect light", batches, "photon batches");
     let start = Instant::now();
     let made = light_pass::run_indirect(scene, opts, &|| progress.step());
@@ -202,7 +202,7 @@ pub fn shoot(
     opts: &LightPassOptions,
     progress: &dyn Progress,
 ) -> Result<(Lighting, LightPassReport)> {
-    let batches = light_pass::traced_batches(scene, opts.photons, opts.shard);
+    let batches = light_pass::traced_batches(scene, opts.photons, false, opts.shard);
     progress.start("light pass", batches, "photon batches");
     let start = Instant::now();
     let (lighting, ledger) = light_pass::run(scene, opts, &|| progress.step())

@@ -92,16 +92,17 @@ fn main() -> std::io::Result<()> {
     }
     // side walls: flat-shaded (no normals), one quad strip per edge, facing out
     writeln!(w, "g sides")?;
-    let edges: [Box<dyn Fn(usize) -> (usize, usize)>; 4] = [
-        Box::new(|k| (k, 0)),
-        Box::new(move |k| (n, k)),
-        Box::new(move |k| (n - k, n)),
-        Box::new(move |k| (0, n - k)),
-    ];
-    for edge in &edges {
+    // the rim's grid points, k-th along edge e, counter-clockwise seen from above
+    let edge = |e: usize, k: usize| match e {
+        0 => (k, 0),
+        1 => (n, k),
+        2 => (n - k, n),
+        _ => (0, n - k),
+    };
+    for e in 0..4 {
         for k in 0..n {
-            let (i0, j0) = edge(k);
-            let (i1, j1) = edge(k + 1);
+            let (i0, j0) = edge(e, k);
+            let (i1, j1) = edge(e, k + 1);
             let (t0, t1) = (top_at(i0, j0), top_at(i1, j1));
             let (b0, b1) = (bottom_at(i0, j0), bottom_at(i1, j1));
             writeln!(w, "f {b0} {t1} {b1}")?;

@@ -1,6 +1,10 @@
 //! Adaptive lightmaps' light pass: a pilot of independent photons (and, where the scene has
 //! wavefronts, the beams of a coarser wavefront as points) decides each patch's quadtree of
 //! texels (`lightmap::adaptive`), then the run's photons and wavefronts are shot into it.
+//! The pilot's photons leave every light, also those the wavefronts stand in for: photons
+//! land where the light is bright, beams wherever it lands at all (dim light included), and
+//! the trees need both (on glass_ball at 65k vertices, caustic-pixel relMSE 0.012 against
+//! 0.040 from beams alone and 0.129 from photons alone).
 
 use super::tracer::Texels;
 use super::{BATCH, Ledger, LightPassOptions, Sources, shard_batches};
@@ -21,7 +25,7 @@ pub fn pilot_photons(photons: u64) -> u64 {
 const PILOT_STREAMS: u64 = 1 << 63;
 
 /// The light pass into adaptive texels refining `layout`: caustic photons, or (`indirect`)
-/// indirect ones. A pilot (`pilot_photons` more photons, from streams of their own, traced by
+/// indirect ones. A pilot (`Sources::pilot_photons` more photons, from streams of their own, traced by
 /// every shard so all shards build the same trees) decides each patch's quadtree
 /// (`lightmap::adaptive`); then the run's photons are shot into it. The tree does not depend
 /// on them, so each texel's estimate stays unbiased, and its flux equals a fixed-texel run's
@@ -35,9 +39,11 @@ pub(super) fn run_adaptive(
     batch_done: &(dyn Fn() + Sync),
 ) -> Result<(Lighting, Ledger), String> {
     let sources = Sources::new(scene, indirect);
-    let tracer = sources.tracer(layout);
+    // the pilot's photons leave every light, those the wavefronts stand in for too
+    let every = Sources::photons_only(scene, indirect);
+    let tracer = every.tracer(layout);
     let pilot = LightPassOptions {
-        photons: pilot_photons(opts.photons),
+        photons: sources.pilot_photons(opts.photons),
         ..*opts
     };
     let refinable: Vec<bool> = layout

@@ -135,16 +135,21 @@ fn shoot_fixed(
     (Lighting { layout, lightmap }, ledger)
 }
 
-/// Batches one photon population of `scene` (caustic or indirect) traces for shard `shard`
-/// (the pilot's included).
-pub fn traced_batches(scene: &Scene, photons: u64, shard: (u64, u64)) -> u64 {
+/// Batches one photon population of `scene` (caustic, or `indirect`) traces for shard
+/// `shard` (the pilot's included).
+pub fn traced_batches(scene: &Scene, photons: u64, indirect: bool, shard: (u64, u64)) -> u64 {
     let mine = shard_batches(photons, shard);
     let pilot = match scene.light.adaptive {
-        Some(_) => pilot_photons(photons).div_ceil(BATCH),
+        Some(_) => Sources::new(scene, indirect)
+            .pilot_photons(photons)
+            .div_ceil(BATCH),
         None => 0,
     };
     mine.end - mine.start + pilot
 }
+
+/// Pilot photons per wavefront vertex (see `Sources::pilot_photons`).
+const PILOT_PER_VERTEX: u64 = 4;
 
 /// One photon population's sources: how its photons leave the lights and, for caustic
 /// photons, the wavefronts that stand in for the lights they cover (whose photons are then
@@ -166,6 +171,24 @@ impl<'a> Sources<'a> {
             indirect,
             emission: Emission::new(scene, !indirect, covered),
             wavefronts,
+        }
+    }
+
+    /// Photons of an adaptive run of `photons` photons' pilot: `pilot_photons`, and where
+    /// wavefronts stand in for lights at least `PILOT_PER_VERTEX` per wavefront vertex (the
+    /// trees must resolve the caustics the wavefronts draw), at most 16 Mi.
+    fn pilot_photons(&self, photons: u64) -> u64 {
+        let wavefronts = self.wavefronts.as_ref().map_or(0, |w| w.vertices);
+        pilot_photons(photons).max((PILOT_PER_VERTEX * wavefronts).min(1 << 24))
+    }
+
+    /// The population's photons from every light, wavefronts or not.
+    fn photons_only(scene: &'a Scene, indirect: bool) -> Self {
+        Sources {
+            scene,
+            indirect,
+            emission: Emission::new(scene, !indirect, |_| false),
+            wavefronts: None,
         }
     }
 

@@ -160,16 +160,13 @@ pub fn trees(
     for (patch, g) in grids.iter().enumerate() {
         let Some((w, h, _)) = *g else { continue };
         let pts = &mut r.points[patch];
-        let root_of = |&(u, v, _): &(f32, f32, u64)| cell_index(v, h) * w + cell_index(u, w);
-        pts.sort_by_key(root_of);
-        let mut roots = Vec::new();
-        let mut start = 0;
-        while start < pts.len() {
-            let root = root_of(&pts[start]);
-            let end = start + pts[start..].partition_point(|p| root_of(p) == root);
-            roots.push((root, start..end));
-            start = end;
-        }
+        let root_of =
+            |&(u, v, _): &(f32, f32, u64)| (cell_index(v, h) * w + cell_index(u, w)) as usize;
+        let starts = bucket(pts, root_of, (w * h) as usize);
+        let roots: Vec<(u32, std::ops::Range<usize>)> = (0..(w * h) as usize)
+            .filter(|&r| starts[r + 1] > starts[r])
+            .map(|r| (r as u32, starts[r]..starts[r + 1]))
+            .collect();
         for (root, range) in roots {
             let cell = Cell {
                 depth: 0,
@@ -253,14 +250,11 @@ impl Refiner<'_> {
                 let (x, y) = sub_cell(u, v, cell, (w, h), 2);
                 x + 2 * y
             };
-            pts.sort_by_key(child);
-            let mut from = start;
+            let starts = bucket(pts, child, 4);
             for (q, c) in cell.children().into_iter().enumerate() {
-                let to = start + pts.partition_point(|p| child(p) <= q);
-                if to > from {
-                    self.ranges[patch].insert(c, from..to);
+                if starts[q + 1] > starts[q] {
+                    self.ranges[patch].insert(c, start + starts[q]..start + starts[q + 1]);
                 }
-                from = to;
             }
         }
         for c in cell.children() {
@@ -310,6 +304,27 @@ fn sub_cell(u: f32, v: f32, cell: Cell, (w, h): (u32, u32), k: u64) -> (usize, u
 }
 
 const MB: f64 = (1 << 20) as f64;
+
+/// Orders `pts` by `key` (below `buckets`), keeping the order of equal keys (a counting
+/// sort: the points are many, the keys few); returns where each key's points start, and
+/// their end last.
+fn bucket<T: Copy>(pts: &mut [T], key: impl Fn(&T) -> usize, buckets: usize) -> Vec<usize> {
+    let keys: Vec<usize> = pts.iter().map(&key).collect();
+    let mut starts = vec![0usize; buckets + 1];
+    for &k in &keys {
+        starts[k + 1] += 1;
+    }
+    for b in 0..buckets {
+        starts[b + 1] += starts[b];
+    }
+    let mut next = starts.clone();
+    let sorted = pts.to_vec();
+    for (p, k) in sorted.into_iter().zip(keys) {
+        pts[next[k]] = p;
+        next[k] += 1;
+    }
+    starts
+}
 
 /// Root cell (or cell on any level, with `n` cells) holding coordinate `x`.
 fn cell_index(x: f32, n: u32) -> u32 {

@@ -1,12 +1,17 @@
 //! Exact coverage of a patch's texels by a polygon in the patch's (u, v): what a caustic
-//! wavefront's beam spreads its flux over. Grids and cube faces are clipped row by row and
-//! then column by column, quadtrees node by node (Sutherland–Hodgman against axis-aligned
-//! lines, shoelace areas), so the cost is the texels covered plus the polygon's perimeter.
+//! wavefront's beam spreads its flux over. The polygon is cut into pieces along texel lines,
+//! each cut one pass over a piece's vertices that gives both sides (Sutherland–Hodgman
+//! against axis-aligned lines, shoelace areas): grids and cube faces row by row and then
+//! column by column, quadtrees down from the roots the polygon meets, each inner node's
+//! piece cut at its midlines into its children's. So the cost is the texels covered plus the
+//! polygon's perimeter.
 
+use super::quadtree::{Cell, Node, Quadtree};
 use super::{Layout, Mapping};
 
-/// Vertices a clipped triangle may hold: each of the four sides of a box adds at most one.
-const MAX_VERTICES: usize = 8;
+/// Vertices a triangle cut to a box may hold: each of the box's four sides adds at most one
+/// (and 7 keeps a polygon under 128 bytes, which moves without a call to memcpy).
+const MAX_VERTICES: usize = 7;
 
 /// A convex polygon in (u, v).
 #[derive(Clone, Copy)]
@@ -15,61 +20,84 @@ struct Polygon {
     n: usize,
 }
 
+/// The polygon of no vertices.
+const EMPTY: Polygon = Polygon {
+    v: [(0.0, 0.0); MAX_VERTICES],
+    n: 0,
+};
+
 impl Polygon {
     /// The triangle `t`.
     fn triangle(t: [(f64, f64); 3]) -> Polygon {
-        let mut v = [(0.0, 0.0); MAX_VERTICES];
-        v[..3].copy_from_slice(&t);
-        Polygon { v, n: 3 }
+        let mut p = EMPTY;
+        p.v[..3].copy_from_slice(&t);
+        p.n = 3;
+        p
     }
 
-    /// The part on the kept side of the line `AXIS = at` (0: u, 1: v; `ABOVE`: keep the
-    /// coordinates >= at).
+    /// Adds vertex `a` (a convex polygon cut by a line never exceeds `MAX_VERTICES`).
     #[inline]
-    fn clip<const AXIS: usize, const ABOVE: bool>(&self, at: f64) -> Polygon {
-        let side = |p: (f64, f64)| {
-            let x = if AXIS == 0 { p.0 } else { p.1 };
-            if ABOVE { x - at } else { at - x }
-        };
-        let mut out = Polygon {
-            v: [(0.0, 0.0); MAX_VERTICES],
-            n: 0,
-        };
+    fn push(&mut self, a: (f64, f64)) {
+        if self.n < MAX_VERTICES {
+            self.v[self.n] = a;
+            self.n += 1;
+        }
+    }
+
+    /// The parts below and above the line `AXIS = at` (0: u, 1: v), each empty where it has
+    /// no area; `b` is the polygon's bounds, which spare the cut where it lies on one side.
+    #[inline]
+    fn split<const AXIS: usize>(&self, b: [f64; 4], at: f64) -> (Polygon, Polygon) {
+        if b[AXIS + 2] <= at {
+            return (*self, EMPTY);
+        }
+        if b[AXIS] >= at {
+            return (EMPTY, *self);
+        }
+        let side = |p: (f64, f64)| if AXIS == 0 { p.0 - at } else { p.1 - at };
+        let (mut lo, mut hi) = (EMPTY, EMPTY);
         for i in 0..self.n {
             let j = if i + 1 == self.n { 0 } else { i + 1 };
-            let (a, b) = (self.v[i], self.v[j]);
-            let (da, db) = (side(a), side(b));
-            if da >= 0.0 && out.n < MAX_VERTICES {
-                out.v[out.n] = a;
-                out.n += 1;
+            let (a, c) = (self.v[i], self.v[j]);
+            let (da, dc) = (side(a), side(c));
+            if da <= 0.0 {
+                lo.push(a);
             }
-            if ((da > 0.0 && db < 0.0) || (da < 0.0 && db > 0.0)) && out.n < MAX_VERTICES {
-                let t = da / (da - db);
-                out.v[out.n] = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
-                out.n += 1;
+            if da >= 0.0 {
+                hi.push(a);
+            }
+            if (da < 0.0 && dc > 0.0) || (da > 0.0 && dc < 0.0) {
+                let t = da / (da - dc);
+                let x = (a.0 + t * (c.0 - a.0), a.1 + t * (c.1 - a.1));
+                lo.push(x);
+                hi.push(x);
             }
         }
-        if out.n < 3 {
-            out.n = 0;
+        for p in [&mut lo, &mut hi] {
+            if p.n < 3 {
+                p.n = 0;
+            }
         }
-        out
+        (lo, hi)
     }
 
-    /// The part between the lines `AXIS = lo` and `AXIS = hi`; itself where its bounds `b`
-    /// lie between them already (clipping would keep every vertex as it is).
+    /// The part between the lines `AXIS = lo` and `AXIS = hi`, given its bounds `b`.
     #[inline]
     fn band<const AXIS: usize>(&self, b: [f64; 4], lo: f64, hi: f64) -> Polygon {
-        if b[AXIS] >= lo && b[AXIS + 2] <= hi {
-            *self
-        } else {
-            self.clip::<AXIS, true>(lo).clip::<AXIS, false>(hi)
+        let (_, above) = self.split::<AXIS>(b, lo);
+        match above.n {
+            0 => EMPTY,
+            _ => above.split::<AXIS>(above.bounds(), hi).0,
         }
     }
 
     /// The part inside the box `r` = [u0, v0, u1, v1], given its own bounds `b`.
     fn within(&self, b: [f64; 4], r: [f64; 4]) -> Polygon {
         let p = self.band::<0>(b, r[0], r[2]);
-        p.clip::<1, true>(r[1]).clip::<1, false>(r[3])
+        match p.n {
+            0 => EMPTY,
+            _ => p.band::<1>(p.bounds(), r[1], r[3]),
+        }
     }
 
     /// Unsigned area (shoelace).
@@ -109,64 +137,167 @@ pub fn cover(
 ) -> bool {
     out.clear();
     let p = &layout.patches[patch];
-    let (w, h) = match p.mapping {
-        _ if p.tree.is_some() => (1, 1),
-        Mapping::Grid { w, h } => (w, h),
-        Mapping::CubeFace { n } => (n, n),
-        Mapping::Triangles { .. } => return false,
+    let grid = match p.mapping {
+        Mapping::Grid { w, h } => Some((w, h)),
+        Mapping::CubeFace { n } => Some((n, n)),
+        Mapping::Triangles { .. } => None,
     };
+    if p.tree.is_none() && grid.is_none() {
+        return false;
+    }
     let whole = Polygon::triangle(tri);
-    let poly = whole.band::<0>(whole.bounds(), 0.0, 1.0);
-    let poly = poly.band::<1>(poly.bounds(), 0.0, 1.0);
-    if poly.n == 0 {
-        return true;
+    let poly = whole.within(whole.bounds(), [0.0, 0.0, 1.0, 1.0]);
+    match (&p.tree, grid) {
+        _ if poly.n == 0 => {}
+        (Some(tree), _) => cover_tree(tree, p.first, &poly, out),
+        (None, Some(grid)) => cover_grid(grid, p.first, &poly, out),
+        (None, None) => unreachable!("refused above"),
     }
+    true
+}
+
+/// The texels of a `w` x `h` grid (from `first` on) that `poly` (within the patch) covers,
+/// with their areas: row by row, then column by column, each cut off what is left (the last
+/// takes the rest).
+fn cover_grid((w, h): (u32, u32), first: usize, poly: &Polygon, out: &mut Vec<(usize, f64)>) {
     let b = poly.bounds();
-    let inside = |r: [f64; 4]| b[0] >= r[0] && b[2] <= r[2] && b[1] >= r[1] && b[3] <= r[3];
-    if let Some(tree) = &p.tree {
-        // most beams lie in one leaf; else only the leaves the bounds meet are clipped
-        let centre = (0.5 * (b[0] + b[2]) as f32, 0.5 * (b[1] + b[3]) as f32);
-        let (leaf, r) = tree.leaf_rect(centre.0, centre.1);
-        if inside(r) {
-            out.push((p.first + leaf, poly.area()));
-            return true;
-        }
-        tree.visit_near(b, |r, leaf| {
-            let meets = b[0] < r[2] && b[2] > r[0] && b[1] < r[3] && b[3] > r[1];
-            if let (true, Some(l)) = (meets, leaf) {
-                let area = if inside(r) {
-                    poly.area()
-                } else {
-                    poly.within(b, r).area()
-                };
-                if area > 0.0 {
-                    out.push((p.first + l, area));
-                }
-            }
-            meets
-        });
-        return true;
-    }
     let index = |x: f64, n: u32| ((x * n as f64).floor().max(0.0) as u32).min(n - 1);
-    for y in index(b[1], h)..=index(b[3], h) {
-        let row = poly.band::<1>(b, y as f64 / h as f64, (y + 1) as f64 / h as f64);
+    let (y0, y1) = (index(b[1], h), index(b[3], h));
+    let mut rest = *poly;
+    for y in y0..=y1 {
+        let (row, above) = match y {
+            _ if y == y1 => (rest, EMPTY),
+            _ => rest.split::<1>(rest.bounds(), (y + 1) as f64 / h as f64),
+        };
+        rest = above;
         if row.n == 0 {
             continue;
         }
         let rb = row.bounds();
-        for x in index(rb[0], w)..=index(rb[2], w) {
-            let piece = row.band::<0>(rb, x as f64 / w as f64, (x + 1) as f64 / w as f64);
+        let (x0, x1) = (index(rb[0], w), index(rb[2], w));
+        let mut left = row;
+        for x in x0..=x1 {
+            let (piece, right) = match x {
+                _ if x == x1 => (left, EMPTY),
+                _ => left.split::<0>(left.bounds(), (x + 1) as f64 / w as f64),
+            };
+            left = right;
             if piece.n > 0 {
-                out.push((p.first + (y * w + x) as usize, piece.area()));
+                out.push((first + (y * w + x) as usize, piece.area()));
             }
         }
     }
-    true
+}
+
+/// The leaves of `tree` (texels from `first` on) that `poly` (within the patch) covers,
+/// with their areas: the roots its bounds meet, row by row, each down to its leaves.
+fn cover_tree(tree: &Quadtree, first: usize, poly: &Polygon, out: &mut Vec<(usize, f64)>) {
+    let b = poly.bounds();
+    let range = |lo: f64, hi: f64, n: u32| {
+        let at = |x: f64| ((x * n as f64).floor().max(0.0) as u32).min(n - 1);
+        at(lo)..=at(hi)
+    };
+    for y in range(b[1], b[3], tree.h) {
+        for x in range(b[0], b[2], tree.w) {
+            let cell = Cell { depth: 0, x, y };
+            let piece = poly.within(b, cell.rect(tree.w, tree.h));
+            descend(tree, first, (y * tree.w + x) as usize, cell, &piece, out);
+        }
+    }
+}
+
+/// Hands the piece `poly` (within the cell of node `node` of `tree`) to the leaves under the
+/// node: each inner node's piece is cut at its cell's midlines into its four children's.
+fn descend(
+    tree: &Quadtree,
+    first: usize,
+    node: usize,
+    cell: Cell,
+    poly: &Polygon,
+    out: &mut Vec<(usize, f64)>,
+) {
+    if poly.n == 0 {
+        return;
+    }
+    match tree.node(node) {
+        Node::Leaf(texel) => {
+            let area = poly.area();
+            if area > 0.0 {
+                out.push((first + texel, area));
+            }
+        }
+        Node::Inner(children) => {
+            let r = cell.rect(tree.w, tree.h);
+            let (mu, mv) = (0.5 * (r[0] + r[2]), 0.5 * (r[1] + r[3]));
+            let (left, right) = poly.split::<0>(poly.bounds(), mu);
+            let [(c00, c01), (c10, c11)] = [left, right].map(|half| match half.n {
+                0 => (EMPTY, EMPTY),
+                _ => half.split::<1>(half.bounds(), mv),
+            });
+            let cells = cell.children();
+            for (q, piece) in [c00, c10, c01, c11].iter().enumerate() {
+                descend(tree, first, children + q, cells[q], piece, out);
+            }
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tree_hands_each_leaf_the_triangles_exact_overlap() {
+        // leaves of depths 0 to 3 over 3 x 2 roots: each leaf's piece, cut down the tree,
+        // is the triangle clipped to the leaf's rect directly
+        let tree = Quadtree::from_splits(3, 2, |c| c.depth < 3 && (c.x + 2 * c.y) % 3 != 1);
+        let tri = Polygon::triangle([(0.13, 0.21), (0.87, 0.34), (0.41, 0.95)]);
+        let mut out = Vec::new();
+        cover_tree(&tree, 10, &tri, &mut out);
+        let cells = tree.leaf_cells();
+        let mut want = vec![0.0; cells.len()];
+        for (l, c) in cells.iter().enumerate() {
+            want[l] = tri.within(tri.bounds(), c.rect(3, 2)).area();
+        }
+        let mut got = vec![0.0; cells.len()];
+        for &(t, a) in &out {
+            got[t - 10] += a;
+        }
+        assert!(cells.iter().map(|c| c.depth).max() == Some(3));
+        for (l, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert!((g - w).abs() < 1e-12, "leaf {l}: {g} against {w}");
+        }
+        let sum: f64 = got.iter().sum();
+        assert!(
+            (sum - tri.area()).abs() < 1e-12,
+            "{sum} against {}",
+            tri.area()
+        );
+    }
+
+    #[test]
+    fn a_grid_hands_each_texel_the_triangles_exact_overlap() {
+        let tri = Polygon::triangle([(0.13, 0.21), (0.87, 0.34), (0.41, 0.95)]);
+        let (w, h) = (5u32, 7u32);
+        let mut out = Vec::new();
+        cover_grid((w, h), 0, &tri, &mut out);
+        let mut got = vec![0.0; (w * h) as usize];
+        for &(t, a) in &out {
+            got[t] += a;
+        }
+        for (t, g) in got.iter().enumerate() {
+            let (x, y) = (t as u32 % w, t as u32 / w);
+            let r = [x, y, x + 1, y + 1].map(|k| k as f64);
+            let r = [
+                r[0] / w as f64,
+                r[1] / h as f64,
+                r[2] / w as f64,
+                r[3] / h as f64,
+            ];
+            let want = tri.within(tri.bounds(), r).area();
+            assert!((g - want).abs() < 1e-12, "texel {t}: {g} against {want}");
+        }
+    }
 
     #[test]
     fn pieces_of_a_clipped_triangle_add_up_to_its_area() {

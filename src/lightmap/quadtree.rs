@@ -135,29 +135,9 @@ impl Quadtree {
         self.depth
     }
 
-    /// Walks the trees of the roots that may meet the box `b` (u0, v0, u1, v1), in root
-    /// order and from each root down: `enter(rect, leaf)` gets each node's rect and, for a
-    /// leaf, its index; where it returns false the node's children are skipped. Roots whose
-    /// cells lie a whole cell or more outside `b` are skipped unvisited.
-    pub fn visit_near(&self, b: [f64; 4], mut enter: impl FnMut([f64; 4], Option<usize>) -> bool) {
-        let range = |lo: f64, hi: f64, n: u32| {
-            let at = |x: f64| (x * n as f64).floor().clamp(0.0, n as f64) as u32;
-            at(lo).saturating_sub(1)..(at(hi) + 2).min(n)
-        };
-        for y in range(b[1], b[3], self.h) {
-            for x in range(b[0], b[2], self.w) {
-                let cell = Cell { depth: 0, x, y };
-                self.walk(
-                    self.nodes[(y * self.w + x) as usize],
-                    cell,
-                    &mut |c, leaf| enter(c.rect(self.w, self.h), leaf),
-                );
-            }
-        }
-    }
-
     /// Walks the tree below one node (`node`, its entry in `nodes`, at `cell`), parents
-    /// first: `enter(cell, leaf)` as in `visit_near`, with each node's cell.
+    /// first: `enter(cell, leaf)` gets each node's cell and, for a leaf, its index; where it
+    /// returns false the node's children are skipped.
     fn walk(&self, node: u32, cell: Cell, enter: &mut impl FnMut(Cell, Option<usize>) -> bool) {
         let leaf = (node & LEAF != 0).then_some((node & !LEAF) as usize);
         if enter(cell, leaf) && leaf.is_none() {

@@ -66,7 +66,7 @@ pub(super) struct Wavefronts<'a> {
     sources: Vec<Source>,
     world: Sphere,
     /// The scene's vertex budget.
-    vertices: u64,
+    pub(super) vertices: u64,
 }
 
 /// Where a wavefront run puts its flux: into texels, or (an adaptive lightmap's pilot) as
