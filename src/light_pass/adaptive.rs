@@ -67,6 +67,7 @@ pub(super) fn run_adaptive(
                             u: l.u,
                             v: l.v,
                             flux: l.quanta.iter().sum(),
+                            extent: 0.0,
                         });
                     }
                 },

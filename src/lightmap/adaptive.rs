@@ -12,6 +12,10 @@
 //! structure finer than them, at the grandchildren; never for its own light below
 //! `noise_target` (each child must expect 1/target^2 photons; the 2:1 balance may still split
 //! a dark neighbour) nor more than `FINER` levels under the fixed texel size.
+//!
+//! Where most of a cell's pilot flux comes from wavefront beams finer than half the cell,
+//! there is no noise to trade against: the cell is split where its children's (or
+//! grandchildren's) flux spreads by more than `FINE_SPREAD` of its square.
 
 use super::Layout;
 use super::quadtree::{Cell, Quadtree};
@@ -47,7 +51,8 @@ impl Adaptive {
     }
 }
 
-/// A pilot photon's landing in a patch: (u, v) and its flux, all channels summed, in quanta.
+/// A pilot photon's landing in a patch: (u, v) and its flux, all channels summed, in quanta;
+/// or a wavefront beam's, at the centre of its landing triangle, with the triangle's extent.
 #[derive(Clone, Copy, Debug)]
 pub struct PilotPoint {
     /// Patch index.
@@ -58,7 +63,20 @@ pub struct PilotPoint {
     pub v: f32,
     /// Flux in quanta (summed over channels).
     pub flux: u64,
+    /// The larger side (in the patch's (u, v)) of the bounds of the beam it stands for; 0 for
+    /// a photon.
+    pub extent: f32,
 }
+
+/// A pilot point as the refiner keeps it: (u, v, flux, extent).
+type Point = (f32, f32, u64, f32);
+
+/// Share of a cell's pilot flux that beams finer than half the cell must carry for the cell
+/// to be judged by its structure rather than by its photons' noise.
+const FINE_SHARE: f64 = 0.5;
+/// Relative spread of a cell's children's flux (D over S^2) that pays for a split where the
+/// cell's light comes from beams finer than it: there is no noise to trade against.
+const FINE_SPREAD: f64 = 1e-4;
 
 /// A cell that may be split.
 struct Candidate {
@@ -130,10 +148,10 @@ pub fn trees(
             used as f64 / MB
         ));
     }
-    let mut points: Vec<Vec<(f32, f32, u64)>> = vec![Vec::new(); layout.patches.len()];
+    let mut points: Vec<Vec<Point>> = vec![Vec::new(); layout.patches.len()];
     for p in pilot {
         if grids[p.patch as usize].is_some() {
-            points[p.patch as usize].push((p.u, p.v, p.flux));
+            points[p.patch as usize].push((p.u, p.v, p.flux, p.extent));
         }
     }
     let mut r = Refiner {
@@ -160,8 +178,7 @@ pub fn trees(
     for (patch, g) in grids.iter().enumerate() {
         let Some((w, h, _)) = *g else { continue };
         let pts = &mut r.points[patch];
-        let root_of =
-            |&(u, v, _): &(f32, f32, u64)| (cell_index(v, h) * w + cell_index(u, w)) as usize;
+        let root_of = |&(u, v, _, _): &Point| (cell_index(v, h) * w + cell_index(u, w)) as usize;
         let starts = bucket(pts, root_of, (w * h) as usize);
         let roots: Vec<(u32, std::ops::Range<usize>)> = (0..(w * h) as usize)
             .filter(|&r| starts[r + 1] > starts[r])
@@ -207,7 +224,7 @@ struct Refiner<'a> {
     areas: Vec<f64>,
     judge: Judge,
     /// Pilot points of each patch, each leaf's contiguous.
-    points: Vec<Vec<(f32, f32, u64)>>,
+    points: Vec<Vec<Point>>,
     /// Each leaf's points.
     ranges: Vec<HashMap<Cell, std::ops::Range<usize>>>,
     /// Split cells of each patch.
@@ -246,7 +263,7 @@ impl Refiner<'_> {
         if let Some(range) = self.ranges[patch].remove(&cell) {
             let start = range.start;
             let pts = &mut self.points[patch][range];
-            let child = |&(u, v, _): &(f32, f32, u64)| {
+            let child = |&(u, v, _, _): &Point| {
                 let (x, y) = sub_cell(u, v, cell, (w, h), 2);
                 x + 2 * y
             };
@@ -341,7 +358,7 @@ impl Judge {
     /// The priority of splitting `cell` with pilot points `pts`, or None if it does not pay.
     fn priority(
         &self,
-        pts: &[(f32, f32, u64)],
+        pts: &[Point],
         cell: Cell,
         (w, h): (u32, u32),
         patch_area: f64,
@@ -350,13 +367,13 @@ impl Judge {
             return None;
         }
         let (mut s16, mut q_sum) = ([0f64; 16], 0f64);
-        for &(u, v, f) in pts {
+        for &(u, v, f, _) in pts {
             let (gx, gy) = sub_cell(u, v, cell, (w, h), 4);
             s16[gy * 4 + gx] += f as f64;
             q_sum += (f as f64).powi(2);
         }
         let s: f64 = s16.iter().sum();
-        if s <= 0.0 || self.scale * s * s / q_sum < 4.0 * self.min_photons {
+        if s <= 0.0 {
             return None;
         }
         let s4: [f64; 4] = std::array::from_fn(|q| {
@@ -366,11 +383,27 @@ impl Judge {
                 + s16[(cy + 1) * 4 + cx]
                 + s16[(cy + 1) * 4 + cx + 1]
         });
-        let noise = 1.0 + 1.0 / self.scale;
         let spread = |sums: &[f64]| {
             let mean = s / sums.len() as f64;
             sums.iter().map(|x| (x - mean).powi(2)).sum::<f64>()
         };
+        let r = cell.rect(w, h);
+        let child_area = 0.25 * patch_area * (r[2] - r[0]) * (r[3] - r[1]);
+        // light from beams finer than half the cell: split where it is not uniform
+        let half = 0.5 * (r[2] - r[0]).min(r[3] - r[1]);
+        let fine: f64 = pts
+            .iter()
+            .filter(|p| p.3 > 0.0 && (p.3 as f64) < half)
+            .map(|p| p.2 as f64)
+            .sum();
+        if fine > FINE_SHARE * s {
+            let d = spread(&s4).max(spread(&s16) / 4.0);
+            return (d > FINE_SPREAD * s * s).then(|| d / child_area.max(f64::MIN_POSITIVE));
+        }
+        if self.scale * s * s / q_sum < 4.0 * self.min_photons {
+            return None;
+        }
+        let noise = 1.0 + 1.0 / self.scale;
         // D's mean and standard deviation under uniformity, over Q: (k-1)/k and sqrt(2(k-1))/k
         let gain = |d: f64, k: f64| {
             let (mean, sd) = ((k - 1.0) / k * q_sum, (2.0 * (k - 1.0)).sqrt() / k * q_sum);
@@ -380,8 +413,47 @@ impl Judge {
             (None, None) => return None,
             (a, b) => a.unwrap_or(0.0).max(b.unwrap_or(0.0) / 4.0),
         };
-        let r = cell.rect(w, h);
-        let child_area = 0.25 * patch_area * (r[2] - r[0]) * (r[3] - r[1]);
         Some(best / child_area.max(f64::MIN_POSITIVE))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An n x n lattice of beams of extent `extent` over the unit root cell, flux `f(u)`.
+    fn beams(n: usize, extent: f32, f: impl Fn(f32) -> u64) -> Vec<Point> {
+        (0..n * n)
+            .map(|k| {
+                let at = |i: usize| (i as f32 + 0.5) / n as f32;
+                let (u, v) = (at(k % n), at(k / n));
+                (u, v, f(u), extent)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fine_beams_split_a_cell_where_their_light_changes_and_nowhere_else() {
+        let judge = Judge {
+            scale: 1.0,
+            min_photons: 1.0,
+        };
+        let root = Cell {
+            depth: 0,
+            x: 0,
+            y: 0,
+        };
+        let split = |pts: &[Point]| judge.priority(pts, root, (1, 1), 1.0).is_some();
+        let edge = |u: f32| if u < 0.3 { 1000 } else { 10 };
+        assert!(!split(&beams(32, 1.0 / 32.0, |_| 100)), "uniform light");
+        assert!(split(&beams(32, 1.0 / 32.0, edge)), "an edge");
+        // a ramp of 0.5 % across the cell is uniform enough
+        let ramp = |u: f32| 100_000 + (500.0 * u) as u64;
+        assert!(!split(&beams(32, 1.0 / 32.0, ramp)), "a faint ramp");
+        // 16 beams draw the edge exactly: split; as photons (or beams as wide as the cell)
+        // the same 16 points are too few to tell an edge from noise
+        assert!(split(&beams(4, 0.25, edge)), "an edge from 16 fine beams");
+        assert!(!split(&beams(4, 0.0, edge)), "16 photons");
+        assert!(!split(&beams(4, 1.0, edge)), "16 wide beams");
     }
 }

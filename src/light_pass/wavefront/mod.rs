@@ -436,11 +436,16 @@ impl Run<'_> {
                             );
                             if let Sink::Pilot = self.sink {
                                 let q = quanta(flux, 1.0);
+                                let extent = |a: usize| {
+                                    let x = tri.map(|p| if a == 0 { p.0 } else { p.1 });
+                                    x[0].max(x[1]).max(x[2]) - x[0].min(x[1]).min(x[2])
+                                };
                                 out.points.push(PilotPoint {
                                     patch: l.patch as u32,
                                     u: centre.0,
                                     v: centre.1,
                                     flux: q.iter().sum(),
+                                    extent: extent(0).max(extent(1)) as f32,
                                 });
                                 book(&mut ledger.deposited, &mut ledger.emitted, q);
                                 continue;
@@ -474,6 +479,7 @@ impl Run<'_> {
                                     u: l.u,
                                     v: l.v,
                                     flux: q.iter().sum(),
+                                    extent: 0.0,
                                 }),
                             }
                             book(&mut ledger.deposited, &mut ledger.emitted, q);
