@@ -1,0 +1,103 @@
+//! Light-pass throughput on arvo's scenes: caustic photons per second with fixed and with
+//! adaptive texels (the adaptive pilot's photons counted in the time, not in the rate), and
+//! the wavefront light pass's time and traced vertices per second where wavefronts apply,
+//! on 1 and 2 threads; medians of 5 runs. Beside `throughput`'s incoherent rays/s on the same
+//! scene it tells what a photon costs beyond its rays.
+//!
+//! `cargo bench --bench light_pass [-- SCENE.toml ...]` (default: glass_ball, ring and
+//! glass_knot).
+
+use arvo::light_pass::{LightPassOptions, run};
+use arvo::lightmap::adaptive::Adaptive;
+use arvo::scene::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET, Scene};
+use std::time::Instant;
+
+const RUNS: usize = 5;
+/// Photons of each stochastic run.
+const PHOTONS: u64 = 2_000_000;
+/// Vertex budget of each wavefront run.
+const VERTICES: u64 = 1 << 18;
+
+/// How the light pass deposits.
+#[derive(Clone, Copy)]
+enum Mode {
+    Fixed,
+    Adaptive,
+    Wavefront,
+}
+
+/// Sets `scene` up for `mode` (caustic photons only: `run` shoots no indirect light).
+fn configure(scene: &mut Scene, mode: Mode) {
+    let adaptive = Adaptive::from_mb(DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET);
+    (scene.light.adaptive, scene.light.wavefront) = match mode {
+        Mode::Fixed => (None, None),
+        Mode::Adaptive => (Some(adaptive), None),
+        Mode::Wavefront => (Some(adaptive), Some(VERTICES)),
+    };
+}
+
+/// Median seconds of `RUNS` light passes of `scene` on `threads` threads, and the last run's
+/// traced wavefront vertices.
+fn median_seconds(scene: &Scene, photons: u64, threads: usize) -> (f64, u64) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let opts = LightPassOptions {
+        photons,
+        seed: 1,
+        shard: (0, 1),
+    };
+    let mut seconds = Vec::new();
+    let mut vertices = 0;
+    for _ in 0..RUNS {
+        let t = Instant::now();
+        let (_, ledger) = pool
+            .install(|| run(scene, &opts, &|| {}))
+            .unwrap_or_else(|e| panic!("{e}"));
+        seconds.push(t.elapsed().as_secs_f64());
+        vertices = ledger.wavefront.vertices;
+    }
+    seconds.sort_by(f64::total_cmp);
+    (seconds[RUNS / 2], vertices)
+}
+
+fn main() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a.ends_with(".toml"))
+        .collect();
+    let scenes = if args.is_empty() {
+        ["glass_ball", "ring", "glass_knot"]
+            .map(|s| root.join(format!("scenes/{s}.toml")))
+            .to_vec()
+    } else {
+        args.iter().map(Into::into).collect()
+    };
+    println!("scene, mode, threads, seconds (median of {RUNS}), rate");
+    for path in scenes {
+        let mut scene = arvo::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        for threads in [1, 2] {
+            for (mode, label) in [
+                (Mode::Fixed, "fixed texels"),
+                (Mode::Adaptive, "adaptive texels"),
+                (Mode::Wavefront, "wavefront"),
+            ] {
+                configure(&mut scene, mode);
+                let photons = match mode {
+                    Mode::Wavefront => 4 * VERTICES,
+                    _ => PHOTONS,
+                };
+                let (secs, vertices) = median_seconds(&scene, photons, threads);
+                let rate = match mode {
+                    Mode::Wavefront if vertices == 0 => "no wavefront applies".to_string(),
+                    Mode::Wavefront => format!("{:.3} M vertices/s", vertices as f64 / secs / 1e6),
+                    _ => format!("{:.2} M photons/s", photons as f64 / secs / 1e6),
+                };
+                println!("{name}, {label}, {threads}, {secs:.3}, {rate}");
+            }
+        }
+    }
+}
