@@ -44,18 +44,21 @@ impl Polygon {
         }
     }
 
-    /// The parts below and above the line `AXIS = at` (0: u, 1: v), each empty where it has
-    /// no area; `b` is the polygon's bounds, which spare the cut where it lies on one side.
+    /// The parts below (`lo`) and above (`hi`) the line `AXIS = at` (0: u, 1: v), each empty
+    /// where it has no area; `b` is the polygon's bounds, which spare the cut where it lies on
+    /// one side. (Out-parameters: a pair of polygons would move by memcpy calls.)
     #[inline]
-    fn split<const AXIS: usize>(&self, b: [f64; 4], at: f64) -> (Polygon, Polygon) {
+    fn split<const AXIS: usize>(&self, b: [f64; 4], at: f64, lo: &mut Polygon, hi: &mut Polygon) {
+        (lo.n, hi.n) = (0, 0);
         if b[AXIS + 2] <= at {
-            return (*self, EMPTY);
+            *lo = *self;
+            return;
         }
         if b[AXIS] >= at {
-            return (EMPTY, *self);
+            *hi = *self;
+            return;
         }
         let side = |p: (f64, f64)| if AXIS == 0 { p.0 - at } else { p.1 - at };
-        let (mut lo, mut hi) = (EMPTY, EMPTY);
         for i in 0..self.n {
             let j = if i + 1 == self.n { 0 } else { i + 1 };
             let (a, c) = (self.v[i], self.v[j]);
@@ -73,22 +76,22 @@ impl Polygon {
                 hi.push(x);
             }
         }
-        for p in [&mut lo, &mut hi] {
+        for p in [lo, hi] {
             if p.n < 3 {
                 p.n = 0;
             }
         }
-        (lo, hi)
     }
 
     /// The part between the lines `AXIS = lo` and `AXIS = hi`, given its bounds `b`.
     #[inline]
     fn band<const AXIS: usize>(&self, b: [f64; 4], lo: f64, hi: f64) -> Polygon {
-        let (_, above) = self.split::<AXIS>(b, lo);
-        match above.n {
-            0 => EMPTY,
-            _ => above.split::<AXIS>(above.bounds(), hi).0,
+        let (mut below, mut above, mut inside) = (EMPTY, EMPTY, EMPTY);
+        self.split::<AXIS>(b, lo, &mut below, &mut above);
+        if above.n > 0 {
+            above.split::<AXIS>(above.bounds(), hi, &mut inside, &mut below);
         }
+        inside
     }
 
     /// The part inside the box `r` = [u0, v0, u1, v1], given its own bounds `b`.
@@ -163,13 +166,20 @@ fn cover_grid((w, h): (u32, u32), first: usize, poly: &Polygon, out: &mut Vec<(u
     let b = poly.bounds();
     let index = |x: f64, n: u32| ((x * n as f64).floor().max(0.0) as u32).min(n - 1);
     let (y0, y1) = (index(b[1], h), index(b[3], h));
-    let mut rest = *poly;
+    let (mut rest, mut row, mut above) = (*poly, EMPTY, EMPTY);
+    let (mut piece, mut right) = (EMPTY, EMPTY);
     for y in y0..=y1 {
-        let (row, above) = match y {
-            _ if y == y1 => (rest, EMPTY),
-            _ => rest.split::<1>(rest.bounds(), (y + 1) as f64 / h as f64),
-        };
-        rest = above;
+        if y == y1 {
+            row = rest;
+        } else {
+            rest.split::<1>(
+                rest.bounds(),
+                (y + 1) as f64 / h as f64,
+                &mut row,
+                &mut above,
+            );
+            rest = above;
+        }
         if row.n == 0 {
             continue;
         }
@@ -177,11 +187,17 @@ fn cover_grid((w, h): (u32, u32), first: usize, poly: &Polygon, out: &mut Vec<(u
         let (x0, x1) = (index(rb[0], w), index(rb[2], w));
         let mut left = row;
         for x in x0..=x1 {
-            let (piece, right) = match x {
-                _ if x == x1 => (left, EMPTY),
-                _ => left.split::<0>(left.bounds(), (x + 1) as f64 / w as f64),
-            };
-            left = right;
+            if x == x1 {
+                piece = left;
+            } else {
+                left.split::<0>(
+                    left.bounds(),
+                    (x + 1) as f64 / w as f64,
+                    &mut piece,
+                    &mut right,
+                );
+                left = right;
+            }
             if piece.n > 0 {
                 out.push((first + (y * w + x) as usize, piece.area()));
             }
@@ -229,13 +245,17 @@ fn descend(
         Node::Inner(children) => {
             let r = cell.rect(tree.w, tree.h);
             let (mu, mv) = (0.5 * (r[0] + r[2]), 0.5 * (r[1] + r[3]));
-            let (left, right) = poly.split::<0>(poly.bounds(), mu);
-            let [(c00, c01), (c10, c11)] = [left, right].map(|half| match half.n {
-                0 => (EMPTY, EMPTY),
-                _ => half.split::<1>(half.bounds(), mv),
-            });
+            let (mut left, mut right) = (EMPTY, EMPTY);
+            poly.split::<0>(poly.bounds(), mu, &mut left, &mut right);
+            let [mut c00, mut c01, mut c10, mut c11] = [EMPTY; 4];
+            if left.n > 0 {
+                left.split::<1>(left.bounds(), mv, &mut c00, &mut c01);
+            }
+            if right.n > 0 {
+                right.split::<1>(right.bounds(), mv, &mut c10, &mut c11);
+            }
             let cells = cell.children();
-            for (q, piece) in [c00, c10, c01, c11].iter().enumerate() {
+            for (q, piece) in [&c00, &c10, &c01, &c11].into_iter().enumerate() {
                 descend(tree, first, children + q, cells[q], piece, out);
             }
         }
