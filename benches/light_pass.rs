@@ -12,6 +12,8 @@ use arvo::lightmap::adaptive::Adaptive;
 use arvo::scene::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET, Scene};
 use std::time::Instant;
 
+mod common;
+
 const RUNS: usize = 5;
 /// Photons of each stochastic run.
 const PHOTONS: u64 = 2_000_000;
@@ -63,18 +65,7 @@ fn median_seconds(scene: &Scene, photons: u64, threads: usize) -> (f64, u64) {
 }
 
 fn main() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| a.ends_with(".toml"))
-        .collect();
-    let scenes = if args.is_empty() {
-        ["glass_ball", "ring", "glass_knot"]
-            .map(|s| root.join(format!("scenes/{s}.toml")))
-            .to_vec()
-    } else {
-        args.iter().map(Into::into).collect()
-    };
+    let scenes = common::scenes(&["glass_ball", "ring", "glass_knot"]);
     println!("scene, mode, threads, seconds (median of {RUNS}), rate");
     for path in scenes {
         let mut scene = arvo::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));

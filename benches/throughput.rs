@@ -12,6 +12,8 @@ use rand::RngExt;
 use rayon::prelude::*;
 use std::time::Instant;
 
+mod common;
+
 const WIDTH: u32 = 1024;
 const HEIGHT: u32 = 768;
 const RUNS: usize = 5;
@@ -89,19 +91,7 @@ fn median_mrays(rays: &[Ray], threads: usize, trace: impl Fn(&Ray) -> bool + Syn
 }
 
 fn main() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| a.ends_with(".toml"))
-        .collect();
-    let scenes = if args.is_empty() {
-        vec![
-            root.join("scenes/glass_knot.toml"),
-            root.join("scenes/glass_ball.toml"),
-        ]
-    } else {
-        args.iter().map(Into::into).collect()
-    };
+    let scenes = common::scenes(&["glass_knot", "glass_ball"]);
     println!("scene, rays, threads, Mrays/s (median of {RUNS}), hit fraction");
     for path in scenes {
         let t = Instant::now();

@@ -62,32 +62,24 @@ fn main() -> std::io::Result<()> {
         }
     }
     let side = n + 1;
-    let top_at = |i: usize, j: usize| j * side + i + 1;
-    let bottom_at = |i: usize, j: usize| side * side + j * side + i + 1;
-    writeln!(w, "g top")?;
-    for j in 0..n {
-        for i in 0..n {
-            let (a, b, c, d) = (
-                top_at(i, j),
-                top_at(i + 1, j),
-                top_at(i + 1, j + 1),
-                top_at(i, j + 1),
-            );
-            writeln!(w, "f {a}//{a} {d}//{d} {c}//{c}")?;
-            writeln!(w, "f {a}//{a} {c}//{c} {b}//{b}")?;
-        }
-    }
-    writeln!(w, "g bottom")?;
-    for j in 0..n {
-        for i in 0..n {
-            let (a, b, c, d) = (
-                bottom_at(i, j),
-                bottom_at(i + 1, j),
-                bottom_at(i + 1, j + 1),
-                bottom_at(i, j + 1),
-            );
-            writeln!(w, "f {a}//{a} {b}//{b} {c}//{c}")?;
-            writeln!(w, "f {a}//{a} {c}//{c} {d}//{d}")?;
+    // vertex (i, j) of layer 0 (top) or 1 (bottom), 1-based
+    let at = |layer: usize, i: usize, j: usize| layer * side * side + j * side + i + 1;
+    let (top_at, bottom_at) = (|i, j| at(0, i, j), |i, j| at(1, i, j));
+    // each cell two triangles, wound to face up on top and down at the bottom
+    for (layer, group) in [(0, "top"), (1, "bottom")] {
+        writeln!(w, "g {group}")?;
+        for j in 0..n {
+            for i in 0..n {
+                let (a, b, c, d) = (
+                    at(layer, i, j),
+                    at(layer, i + 1, j),
+                    at(layer, i + 1, j + 1),
+                    at(layer, i, j + 1),
+                );
+                let (b, d) = if layer == 0 { (d, b) } else { (b, d) };
+                writeln!(w, "f {a}//{a} {b}//{b} {c}//{c}")?;
+                writeln!(w, "f {a}//{a} {c}//{c} {d}//{d}")?;
+            }
         }
     }
     // side walls: flat-shaded (no normals), one quad strip per edge, facing out
