@@ -125,8 +125,10 @@ pub struct LightSettings {
     pub wavefront: Option<u64>,
 }
 
-/// Default vertex budget of caustic wavefronts.
-pub const DEFAULT_WAVEFRONT_VERTICES: u64 = 1 << 20;
+/// Default vertex budget of caustic wavefronts: glass_ball's wavefront light pass takes
+/// about 1 s at it on 2 cores (caustic-pixel relMSE 0.011 at 160x120, against 0.060 from
+/// adaptive photons in the same time).
+pub const DEFAULT_WAVEFRONT_VERTICES: u64 = 1 << 16;
 /// Fewest and most wavefront vertices a run may ask for.
 pub const WAVEFRONT_VERTICES: std::ops::RangeInclusive<u64> = 16..=(1 << 32);
 

@@ -89,7 +89,8 @@ pub struct AdaptiveArgs {
     #[arg(long)]
     pub no_wavefront: bool,
     /// Vertex budget of the wavefronts: half go to the base grids, and splits where vertices
-    /// disagree add what they need, 3 levels at most (implies --wavefront; default 1048576).
+    /// disagree or the landing map bends add what they need, 3 levels at most (implies
+    /// --wavefront; default 65536).
     #[arg(long, value_name = "N", conflicts_with = "no_wavefront")]
     pub wavefront_vertices: Option<u64>,
 }
