@@ -25,8 +25,8 @@ pub fn pilot_photons(photons: u64) -> u64 {
 const PILOT_STREAMS: u64 = 1 << 63;
 
 /// The light pass into adaptive texels refining `layout`: caustic photons, or (`indirect`)
-/// indirect ones. A pilot (`Sources::pilot_photons` more photons, from streams of their own, traced by
-/// every shard so all shards build the same trees) decides each patch's quadtree
+/// indirect ones. A pilot (`Sources::pilot_photons` more photons, from streams of their own,
+/// traced by every shard so all shards build the same trees) decides each patch's quadtree
 /// (`lightmap::adaptive`); then the run's photons are shot into it. The tree does not depend
 /// on them, so each texel's estimate stays unbiased, and its flux equals a fixed-texel run's
 /// of the same photons exactly.
