@@ -81,7 +81,12 @@ pub(super) fn run_adaptive(
         let beams = w.pilot(layout, sources.emission.quantum, &pilot);
         points.extend(beams.into_iter().filter(|p| refinable[p.patch as usize]));
     }
-    let scale = opts.photons as f64 / pilot.photons.max(1) as f64;
+    // the run's photons per pilot photon; where wavefronts stand in for every light the run
+    // adds no noise, as if it shot photons without end
+    let scale = match sources.emission.shoots() {
+        true => opts.photons as f64 / pilot.photons.max(1) as f64,
+        false => 1e12,
+    };
     let trees = adaptive::trees(layout, &points, scale, adaptive)?;
     let layout = layout.refine(trees)?;
     let texels = Texels::new(layout.texels());

@@ -80,6 +80,12 @@ impl<'a> Emission<'a> {
         }
     }
 
+    /// Whether any light shoots photons (not all are skipped, and some send flux toward
+    /// the targets).
+    pub(super) fn shoots(&self) -> bool {
+        !self.targets.is_empty() && self.cdf.last().is_some_and(|&c| c > 0.0)
+    }
+
     /// A photon: ray, flux in quanta and, in a dispersive scene, its wavelength (nm); None
     /// when it carries nothing.
     pub(super) fn sample(&self, rng: &mut SmallRng) -> Option<(Ray, [u64; 3], Option<f32>)> {

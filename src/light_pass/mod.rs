@@ -174,12 +174,17 @@ impl<'a> Sources<'a> {
         }
     }
 
-    /// Photons of an adaptive run of `photons` photons' pilot: `pilot_photons`, and where
-    /// wavefronts stand in for lights at least `PILOT_PER_VERTEX` per wavefront vertex (the
-    /// trees must resolve the caustics the wavefronts draw), at most 16 Mi.
+    /// Photons of an adaptive run of `photons` photons' pilot: `pilot_photons` where the run
+    /// shoots photons (none where wavefronts stand in for every light), and where wavefronts
+    /// stand in for lights at least `PILOT_PER_VERTEX` per wavefront vertex (the trees must
+    /// resolve the caustics the wavefronts draw), at most 16 Mi.
     fn pilot_photons(&self, photons: u64) -> u64 {
+        let own = match self.emission.shoots() {
+            true => pilot_photons(photons),
+            false => 0,
+        };
         let wavefronts = self.wavefronts.as_ref().map_or(0, |w| w.vertices);
-        pilot_photons(photons).max((PILOT_PER_VERTEX * wavefronts).min(1 << 24))
+        own.max((PILOT_PER_VERTEX * wavefronts).min(1 << 24))
     }
 
     /// The population's photons from every light, wavefronts or not.
