@@ -126,7 +126,7 @@ pub struct LightSettings {
 }
 
 /// Default vertex budget of caustic wavefronts: glass_ball's wavefront light pass takes
-/// about 1 s at it on 2 cores (caustic-pixel relMSE 0.011 at 160x120, against 0.060 from
+/// about 1.2 s at it on 2 cores (caustic-pixel relMSE 0.0087 at 160x120, against 0.048 from
 /// adaptive photons in the same time).
 pub const DEFAULT_WAVEFRONT_VERTICES: u64 = 1 << 16;
 /// Fewest and most wavefront vertices a run may ask for.
