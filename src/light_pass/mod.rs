@@ -38,6 +38,9 @@ const QUANTA_PER_REFERENCE: f64 = (1u64 << 30) as f64;
 /// Russian roulette starts once a photon keeps less than this fraction of its emitted flux.
 const ROULETTE_BELOW: f64 = 0.1;
 
+/// Pilot photons per wavefront vertex (see `Sources::pilot_photons`).
+const PILOT_PER_VERTEX: u64 = 4;
+
 /// Which photons to shoot.
 #[derive(Clone, Copy, Debug)]
 pub struct LightPassOptions {
@@ -147,9 +150,6 @@ pub fn traced_batches(scene: &Scene, photons: u64, indirect: bool, shard: (u64, 
     };
     mine.end - mine.start + pilot
 }
-
-/// Pilot photons per wavefront vertex (see `Sources::pilot_photons`).
-const PILOT_PER_VERTEX: u64 = 4;
 
 /// One photon population's sources: how its photons leave the lights and, for caustic
 /// photons, the wavefronts that stand in for the lights they cover (whose photons are then

@@ -145,16 +145,13 @@ pub fn cover(
         Mapping::CubeFace { n } => Some((n, n)),
         Mapping::Triangles { .. } => None,
     };
-    if p.tree.is_none() && grid.is_none() {
-        return false;
-    }
     let whole = Polygon::triangle(tri);
     let poly = whole.within(whole.bounds(), [0.0, 0.0, 1.0, 1.0]);
     match (&p.tree, grid) {
+        (None, None) => return false,
         _ if poly.n == 0 => {}
         (Some(tree), _) => cover_tree(tree, p.first, &poly, out),
         (None, Some(grid)) => cover_grid(grid, p.first, &poly, out),
-        (None, None) => unreachable!("refused above"),
     }
     true
 }

@@ -44,14 +44,6 @@ impl Method {
         }
     }
 
-    /// True for the two-pass curves.
-    pub fn is_two_pass(&self) -> bool {
-        matches!(
-            self,
-            Method::FixedTexels(_) | Method::Adaptive | Method::Wavefront | Method::TimeBudget
-        )
-    }
-
     /// True for the curves whose budget counts photons or vertices of a light pass (the
     /// photon and memory charts' x axis).
     pub fn counts_light(&self) -> bool {
@@ -86,23 +78,22 @@ impl Method {
     /// the method's own (its texels set up for it); forward-only sets its spp.
     pub fn render(&self, scene: &mut Scene, budget: u64, seed: u64) -> Result<(Image, usize)> {
         let none = &|| {};
+        // the two-pass image of `photons` and its lightmap's bytes
+        let two_pass_of = |scene: &Scene, photons: u64| -> Result<(Image, usize)> {
+            let opts = LightPassOptions {
+                photons,
+                seed,
+                shard: (0, 1),
+            };
+            let r = two_pass(scene, &opts, &Silent)?;
+            let layout = &r.lighting.as_ref().expect("two-pass lighting").layout;
+            Ok((r.image, crate::lightmap::adaptive::bytes(layout)))
+        };
         Ok(match self {
-            Method::FixedTexels(_) | Method::Adaptive | Method::Wavefront => {
-                let photons = match self {
-                    Method::Wavefront => {
-                        scene.light.wavefront = Some(budget);
-                        4 * budget
-                    }
-                    _ => budget,
-                };
-                let opts = LightPassOptions {
-                    photons,
-                    seed,
-                    shard: (0, 1),
-                };
-                let r = two_pass(scene, &opts, &Silent)?;
-                let layout = &r.lighting.as_ref().expect("two-pass lighting").layout;
-                (r.image, crate::lightmap::adaptive::bytes(layout))
+            Method::FixedTexels(_) | Method::Adaptive => two_pass_of(scene, budget)?,
+            Method::Wavefront => {
+                scene.light.wavefront = Some(budget);
+                two_pass_of(scene, 4 * budget)?
             }
             Method::TimeBudget => {
                 let start = std::time::Instant::now();
@@ -110,16 +101,9 @@ impl Method {
                 let seconds = budget as f64 / 1000.0;
                 let choice = crate::budget::choose(scene, true, (None, None), seconds, start)?;
                 choice.apply(scene);
-                let opts = LightPassOptions {
-                    photons: choice.photons,
-                    seed,
-                    shard: (0, 1),
-                };
-                let r = two_pass(scene, &opts, &Silent);
+                let r = two_pass_of(scene, choice.photons);
                 scene.settings = settings;
-                let r = r?;
-                let layout = &r.lighting.as_ref().expect("two-pass lighting").layout;
-                (r.image, crate::lightmap::adaptive::bytes(layout))
+                r?
             }
             Method::ForwardOnly => {
                 scene.settings.spp = budget as u32;
