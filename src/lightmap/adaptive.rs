@@ -20,7 +20,8 @@
 use super::Layout;
 use super::quadtree::{Cell, Quadtree};
 use super::{FINER, NODE_BYTES, TEXEL_BYTES};
-use std::collections::{BinaryHeap, HashMap, HashSet};
+use rustc_hash::{FxHashMap, FxHashSet};
+use std::collections::BinaryHeap;
 
 /// Standard deviations above uniform noise a cell's spread must reach to be split.
 const SIGNIFICANCE: f64 = 2.0;
@@ -68,8 +69,64 @@ pub struct PilotPoint {
     pub extent: f32,
 }
 
-/// A pilot point as the refiner keeps it: (u, v, flux, extent).
-type Point = (f32, f32, u64, f32);
+/// A pilot point as the refiner keeps it: its place on the patch's finest judging grid
+/// (`Grid::bits` levels under the roots), its flux and its extent.
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    x: u32,
+    y: u32,
+    flux: u64,
+    extent: f32,
+}
+
+/// A refinable patch's root grid: `w` x `h` roots, the fixed texels `level` levels under
+/// them, and points placed `bits` levels under them (deep enough for the 4 x 4 judging grid
+/// of the deepest cell that may be split).
+#[derive(Clone, Copy, Debug)]
+struct Grid {
+    w: u32,
+    h: u32,
+    level: u32,
+    bits: u32,
+}
+
+impl Grid {
+    /// The grid of a patch whose root grid is `(w, h, level)`.
+    fn new((w, h, level): (u32, u32, u32)) -> Grid {
+        Grid {
+            w,
+            h,
+            level,
+            bits: level + FINER + 2,
+        }
+    }
+
+    /// Pilot point `p` placed on the grid: exactly floor(u w 2^bits), computed in f64 (an
+    /// f32 times an integer under 2^29 is exact there), so shifting it down gives the cell
+    /// on any coarser level exactly.
+    fn place(&self, p: &PilotPoint) -> Point {
+        let at = |t: f32, roots: u32| {
+            let n = (roots as u64) << self.bits;
+            (t as f64 * n as f64).clamp(0.0, (n - 1) as f64) as u32
+        };
+        Point {
+            x: at(p.u, self.w),
+            y: at(p.v, self.h),
+            flux: p.flux,
+            extent: p.extent,
+        }
+    }
+
+    /// The (x, y) of `p` on a 2^k x 2^k grid over `cell`.
+    #[inline]
+    fn sub_cell(&self, p: &Point, cell: Cell, k: u32) -> (usize, usize) {
+        let shift = self.bits - cell.depth - k;
+        let at = |x: u32, c: u32| {
+            ((x >> shift).clamp(c << k, (c << k) + (1 << k) - 1) - (c << k)) as usize
+        };
+        (at(p.x, cell.x), at(p.y, cell.y))
+    }
+}
 
 /// Share of a cell's pilot flux that beams finer than half the cell must carry for the cell
 /// to be judged by its structure rather than by its photons' noise.
@@ -138,8 +195,11 @@ pub fn trees(
     scale: f64,
     opts: &Adaptive,
 ) -> Result<Vec<Option<Quadtree>>, String> {
-    let grids: Vec<Option<(u32, u32, u32)>> =
-        layout.patches.iter().map(|p| p.root_grid()).collect();
+    let grids: Vec<Option<Grid>> = layout
+        .patches
+        .iter()
+        .map(|p| p.root_grid().map(Grid::new))
+        .collect();
     let mut used = coarsest_bytes(layout);
     if used > opts.budget_bytes {
         return Err(format!(
@@ -149,9 +209,12 @@ pub fn trees(
         ));
     }
     let mut points: Vec<Vec<Point>> = vec![Vec::new(); layout.patches.len()];
+    let mut roots: Vec<Vec<u32>> = vec![Vec::new(); layout.patches.len()];
     for p in pilot {
-        if grids[p.patch as usize].is_some() {
-            points[p.patch as usize].push((p.u, p.v, p.flux, p.extent));
+        if let Some(g) = &grids[p.patch as usize] {
+            points[p.patch as usize].push(g.place(p));
+            let root = cell_index(p.v, g.h) * g.w + cell_index(p.u, g.w);
+            roots[p.patch as usize].push(root);
         }
     }
     let mut r = Refiner {
@@ -170,16 +233,18 @@ pub fn trees(
             scale,
             min_photons: 1.0 / opts.noise_target.powi(2),
         },
-        ranges: vec![HashMap::new(); layout.patches.len()],
-        splits: vec![HashSet::new(); layout.patches.len()],
+        ranges: vec![FxHashMap::default(); layout.patches.len()],
+        splits: vec![FxHashSet::default(); layout.patches.len()],
         heap: BinaryHeap::new(),
         points,
+        scratch: Vec::new(),
     };
     for (patch, g) in grids.iter().enumerate() {
-        let Some((w, h, _)) = *g else { continue };
-        let pts = &mut r.points[patch];
-        let root_of = |&(u, v, _, _): &Point| (cell_index(v, h) * w + cell_index(u, w)) as usize;
-        let starts = bucket(pts, root_of, (w * h) as usize);
+        let Some(Grid { w, h, .. }) = *g else {
+            continue;
+        };
+        let keys = roots[patch].iter().map(|&r| r as usize);
+        let starts = bucket(&mut r.points[patch], keys, (w * h) as usize, &mut r.scratch);
         let roots: Vec<(u32, std::ops::Range<usize>)> = (0..(w * h) as usize)
             .filter(|&r| starts[r + 1] > starts[r])
             .map(|r| (r as u32, starts[r]..starts[r + 1]))
@@ -212,40 +277,42 @@ pub fn trees(
     Ok(grids
         .iter()
         .zip(&r.splits)
-        .map(|(g, s)| g.map(|(w, h, _)| Quadtree::from_splits(w, h, |c| s.contains(&c))))
+        .map(|(g, s)| g.map(|g| Quadtree::from_splits(g.w, g.h, |c| s.contains(&c))))
         .collect())
 }
 
 /// The refinement in progress.
 struct Refiner<'a> {
-    /// Root grid (w, h, fixed-texel level) of each patch (None: not refinable).
-    grids: &'a [Option<(u32, u32, u32)>],
+    /// Root grid of each patch (None: not refinable).
+    grids: &'a [Option<Grid>],
     /// Area (m^2) of each patch.
     areas: Vec<f64>,
     judge: Judge,
     /// Pilot points of each patch, each leaf's contiguous.
     points: Vec<Vec<Point>>,
     /// Each leaf's points.
-    ranges: Vec<HashMap<Cell, std::ops::Range<usize>>>,
+    ranges: Vec<FxHashMap<Cell, std::ops::Range<usize>>>,
     /// Split cells of each patch.
-    splits: Vec<HashSet<Cell>>,
+    splits: Vec<FxHashSet<Cell>>,
     heap: BinaryHeap<Candidate>,
+    /// Room for a bucketing's copy of the points.
+    scratch: Vec<Point>,
 }
 
 impl Refiner<'_> {
     /// Queues leaf `cell` if splitting it pays.
     fn consider(&mut self, patch: usize, cell: Cell) {
-        let Some((w, h, level)) = self.grids[patch] else {
+        let Some(grid) = self.grids[patch] else {
             return;
         };
         let Some(range) = self.ranges[patch].get(&cell) else {
             return;
         };
-        if cell.depth >= level + FINER {
+        if cell.depth >= grid.level + FINER {
             return;
         }
         let pts = &self.points[patch][range.clone()];
-        if let Some(priority) = self.judge.priority(pts, cell, (w, h), self.areas[patch]) {
+        if let Some(priority) = self.judge.priority(pts, cell, &grid, self.areas[patch]) {
             self.heap.push(Candidate {
                 priority,
                 patch,
@@ -256,18 +323,21 @@ impl Refiner<'_> {
 
     /// Splits leaf `cell`: its points go to its children, which are considered in turn.
     fn split(&mut self, patch: usize, cell: Cell) {
-        let Some((w, h, _)) = self.grids[patch] else {
+        let Some(grid) = self.grids[patch] else {
             return;
         };
         self.splits[patch].insert(cell);
         if let Some(range) = self.ranges[patch].remove(&cell) {
             let start = range.start;
             let pts = &mut self.points[patch][range];
-            let child = |&(u, v, _, _): &Point| {
-                let (x, y) = sub_cell(u, v, cell, (w, h), 2);
-                x + 2 * y
-            };
-            let starts = bucket(pts, child, 4);
+            let keys: Vec<usize> = pts
+                .iter()
+                .map(|p| {
+                    let (x, y) = grid.sub_cell(p, cell, 1);
+                    x + 2 * y
+                })
+                .collect();
+            let starts = bucket(pts, keys.into_iter(), 4, &mut self.scratch);
             for (q, c) in cell.children().into_iter().enumerate() {
                 if starts[q + 1] > starts[q] {
                     self.ranges[patch].insert(c, start + starts[q]..start + starts[q + 1]);
@@ -287,7 +357,7 @@ impl Refiner<'_> {
         if self.splits[patch].contains(&cell) || out.contains(&cell) {
             return;
         }
-        let Some((w, h, _)) = self.grids[patch] else {
+        let Some(Grid { w, h, .. }) = self.grids[patch] else {
             return;
         };
         if cell.depth > 0 {
@@ -310,33 +380,28 @@ impl Refiner<'_> {
     }
 }
 
-/// The (x, y) of (u, v) on a k x k grid over `cell` of a tree with `w` x `h` roots.
-fn sub_cell(u: f32, v: f32, cell: Cell, (w, h): (u32, u32), k: u64) -> (usize, usize) {
-    let at = |t: f32, roots: u32, c: u32| {
-        let n = (roots as u64) << cell.depth;
-        let x = (t as f64 * (n * k) as f64).max(0.0) as u64;
-        (x.clamp(k * c as u64, k * c as u64 + k - 1) - k * c as u64) as usize
-    };
-    (at(u, w, cell.x), at(v, h, cell.y))
-}
-
 const MB: f64 = (1 << 20) as f64;
 
-/// Orders `pts` by `key` (below `buckets`), keeping the order of equal keys (a counting
-/// sort: the points are many, the keys few); returns where each key's points start, and
-/// their end last.
-fn bucket<T: Copy>(pts: &mut [T], key: impl Fn(&T) -> usize, buckets: usize) -> Vec<usize> {
-    let keys: Vec<usize> = pts.iter().map(&key).collect();
+/// Orders `pts` by their `keys` (below `buckets`), keeping the order of equal keys (a
+/// counting sort: the points are many, the keys few), copying through `scratch`; returns
+/// where each key's points start, and their end last.
+fn bucket<T: Copy>(
+    pts: &mut [T],
+    keys: impl Iterator<Item = usize> + Clone,
+    buckets: usize,
+    scratch: &mut Vec<T>,
+) -> Vec<usize> {
     let mut starts = vec![0usize; buckets + 1];
-    for &k in &keys {
+    for k in keys.clone() {
         starts[k + 1] += 1;
     }
     for b in 0..buckets {
         starts[b + 1] += starts[b];
     }
     let mut next = starts.clone();
-    let sorted = pts.to_vec();
-    for (p, k) in sorted.into_iter().zip(keys) {
+    scratch.clear();
+    scratch.extend_from_slice(pts);
+    for (&p, k) in scratch.iter().zip(keys) {
         pts[next[k]] = p;
         next[k] += 1;
     }
@@ -356,21 +421,15 @@ struct Judge {
 
 impl Judge {
     /// The priority of splitting `cell` with pilot points `pts`, or None if it does not pay.
-    fn priority(
-        &self,
-        pts: &[Point],
-        cell: Cell,
-        (w, h): (u32, u32),
-        patch_area: f64,
-    ) -> Option<f64> {
+    fn priority(&self, pts: &[Point], cell: Cell, grid: &Grid, patch_area: f64) -> Option<f64> {
         if (pts.len() as u64) < MIN_PILOT {
             return None;
         }
         let (mut s16, mut q_sum) = ([0f64; 16], 0f64);
-        for &(u, v, f, _) in pts {
-            let (gx, gy) = sub_cell(u, v, cell, (w, h), 4);
-            s16[gy * 4 + gx] += f as f64;
-            q_sum += (f as f64).powi(2);
+        for p in pts {
+            let (gx, gy) = grid.sub_cell(p, cell, 2);
+            s16[gy * 4 + gx] += p.flux as f64;
+            q_sum += (p.flux as f64).powi(2);
         }
         let s: f64 = s16.iter().sum();
         if s <= 0.0 {
@@ -387,14 +446,14 @@ impl Judge {
             let mean = s / sums.len() as f64;
             sums.iter().map(|x| (x - mean).powi(2)).sum::<f64>()
         };
-        let r = cell.rect(w, h);
+        let r = cell.rect(grid.w, grid.h);
         let child_area = 0.25 * patch_area * (r[2] - r[0]) * (r[3] - r[1]);
         // light from beams finer than half the cell: split where it is not uniform
         let half = 0.5 * (r[2] - r[0]).min(r[3] - r[1]);
         let fine: f64 = pts
             .iter()
-            .filter(|p| p.3 > 0.0 && (p.3 as f64) < half)
-            .map(|p| p.2 as f64)
+            .filter(|p| p.extent > 0.0 && (p.extent as f64) < half)
+            .map(|p| p.flux as f64)
             .sum();
         if fine > FINE_SHARE * s {
             let d = spread(&s4).max(spread(&s16) / 4.0);
@@ -421,13 +480,28 @@ impl Judge {
 mod tests {
     use super::*;
 
+    /// The grid of a patch of one root cell.
+    const ONE_ROOT: Grid = Grid {
+        w: 1,
+        h: 1,
+        level: 0,
+        bits: FINER + 2,
+    };
+
     /// An n x n lattice of beams of extent `extent` over the unit root cell, flux `f(u)`.
     fn beams(n: usize, extent: f32, f: impl Fn(f32) -> u64) -> Vec<Point> {
         (0..n * n)
             .map(|k| {
                 let at = |i: usize| (i as f32 + 0.5) / n as f32;
                 let (u, v) = (at(k % n), at(k / n));
-                (u, v, f(u), extent)
+                let p = PilotPoint {
+                    patch: 0,
+                    u,
+                    v,
+                    flux: f(u),
+                    extent,
+                };
+                ONE_ROOT.place(&p)
             })
             .collect()
     }
@@ -443,7 +517,7 @@ mod tests {
             x: 0,
             y: 0,
         };
-        let split = |pts: &[Point]| judge.priority(pts, root, (1, 1), 1.0).is_some();
+        let split = |pts: &[Point]| judge.priority(pts, root, &ONE_ROOT, 1.0).is_some();
         let edge = |u: f32| if u < 0.3 { 1000 } else { 10 };
         assert!(!split(&beams(32, 1.0 / 32.0, |_| 100)), "uniform light");
         assert!(split(&beams(32, 1.0 / 32.0, edge)), "an edge");

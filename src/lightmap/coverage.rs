@@ -221,41 +221,58 @@ fn cover_tree(tree: &Quadtree, first: usize, poly: &Polygon, out: &mut Vec<(usiz
 
 /// Hands the piece `poly` (within the cell of node `node` of `tree`) to the leaves under the
 /// node: each inner node's piece is cut at its cell's midlines into its four children's.
+/// Where the piece lies within one child, the cuts would hand it on whole, so it goes down
+/// to the child uncut.
 fn descend(
     tree: &Quadtree,
     first: usize,
-    node: usize,
-    cell: Cell,
+    mut node: usize,
+    mut cell: Cell,
     poly: &Polygon,
     out: &mut Vec<(usize, f64)>,
 ) {
     if poly.n == 0 {
         return;
     }
-    match tree.node(node) {
-        Node::Leaf(texel) => {
-            let area = poly.area();
-            if area > 0.0 {
-                out.push((first + texel, area));
+    let b = poly.bounds();
+    loop {
+        let children = match tree.node(node) {
+            Node::Leaf(texel) => {
+                let area = poly.area();
+                if area > 0.0 {
+                    out.push((first + texel, area));
+                }
+                return;
             }
+            Node::Inner(children) => children,
+        };
+        let r = cell.rect(tree.w, tree.h);
+        let (mu, mv) = (0.5 * (r[0] + r[2]), 0.5 * (r[1] + r[3]));
+        // the side of a midline the piece lies on, as `Polygon::split` decides it
+        let side = |lo: f64, hi: f64, at: f64| match () {
+            _ if hi <= at => Some(0),
+            _ if lo >= at => Some(1),
+            _ => None,
+        };
+        if let (Some(x), Some(y)) = (side(b[0], b[2], mu), side(b[1], b[3], mv)) {
+            node = children + x + 2 * y;
+            cell = cell.children()[x + 2 * y];
+            continue;
         }
-        Node::Inner(children) => {
-            let r = cell.rect(tree.w, tree.h);
-            let (mu, mv) = (0.5 * (r[0] + r[2]), 0.5 * (r[1] + r[3]));
-            let (mut left, mut right) = (EMPTY, EMPTY);
-            poly.split::<0>(poly.bounds(), mu, &mut left, &mut right);
-            let [mut c00, mut c01, mut c10, mut c11] = [EMPTY; 4];
-            if left.n > 0 {
-                left.split::<1>(left.bounds(), mv, &mut c00, &mut c01);
-            }
-            if right.n > 0 {
-                right.split::<1>(right.bounds(), mv, &mut c10, &mut c11);
-            }
-            let cells = cell.children();
-            for (q, piece) in [&c00, &c10, &c01, &c11].into_iter().enumerate() {
-                descend(tree, first, children + q, cells[q], piece, out);
-            }
+        let (mut left, mut right) = (EMPTY, EMPTY);
+        poly.split::<0>(b, mu, &mut left, &mut right);
+        let [mut c00, mut c01, mut c10, mut c11] = [EMPTY; 4];
+        if left.n > 0 {
+            left.split::<1>(left.bounds(), mv, &mut c00, &mut c01);
         }
+        if right.n > 0 {
+            right.split::<1>(right.bounds(), mv, &mut c10, &mut c11);
+        }
+        let cells = cell.children();
+        for (q, piece) in [&c00, &c10, &c01, &c11].into_iter().enumerate() {
+            descend(tree, first, children + q, cells[q], piece, out);
+        }
+        return;
     }
 }
 
