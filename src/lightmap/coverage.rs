@@ -94,8 +94,14 @@ impl Polygon {
         inside
     }
 
-    /// The part inside the box `r` = [u0, v0, u1, v1], given its own bounds `b`.
+    /// The part inside the box `r` = [u0, v0, u1, v1], given its own bounds `b` (the polygon
+    /// itself where they lie in the box and off its sides: every cut would hand it on whole).
     fn within(&self, b: [f64; 4], r: [f64; 4]) -> Polygon {
+        let inside =
+            |a: usize| b[a] >= r[a] && b[a + 2] <= r[a + 2] && b[a + 2] > r[a] && b[a] < r[a + 2];
+        if inside(0) && inside(1) {
+            return *self;
+        }
         let p = self.band::<0>(b, r[0], r[2]);
         match p.n {
             0 => EMPTY,
@@ -107,7 +113,8 @@ impl Polygon {
     fn area(&self) -> f64 {
         let mut a = 0.0;
         for i in 0..self.n {
-            let (p, q) = (self.v[i], self.v[(i + 1) % self.n]);
+            let j = if i + 1 == self.n { 0 } else { i + 1 };
+            let (p, q) = (self.v[i], self.v[j]);
             a += p.0 * q.1 - q.0 * p.1;
         }
         0.5 * a.abs()
