@@ -9,7 +9,7 @@
 
 use arvo::light_pass::{LightPassOptions, run};
 use arvo::lightmap::adaptive::Adaptive;
-use arvo::scene::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET, Scene};
+use arvo::scene::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET, Scene, Wavefront};
 use std::time::Instant;
 
 mod common;
@@ -32,10 +32,11 @@ enum Mode {
 fn configure(scene: &mut Scene, mode: Mode) {
     let adaptive = Adaptive::from_mb(DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET);
     (scene.light.adaptive, scene.light.wavefront) = match mode {
-        Mode::Fixed => (None, None),
-        Mode::Adaptive => (Some(adaptive), None),
-        Mode::Wavefront => (Some(adaptive), Some(VERTICES)),
+        Mode::Fixed => (None, Wavefront::Off),
+        Mode::Adaptive => (Some(adaptive), Wavefront::Off),
+        Mode::Wavefront => (Some(adaptive), Wavefront::On),
     };
+    scene.light.wavefront_vertices = Some(VERTICES);
 }
 
 /// Median seconds of `RUNS` light passes of `scene` on `threads` threads, and the last run's

@@ -4,7 +4,7 @@
 
 use crate::light_pass::{self, LightPassOptions, pilot_photons};
 use crate::render::{Silent, shoot, shoot_indirect};
-use crate::scene::Scene;
+use crate::scene::{DEFAULT_VERTICES, PHOTONS_PER_VERTEX, Scene};
 use std::time::Instant;
 
 /// Photons of the light-pass probe.
@@ -64,8 +64,16 @@ pub fn choose(
     let probing = Instant::now();
     let (mut photons_per_second, mut lighting) = (0.0, None);
     if shoot_light && photons.is_none() {
+        // where the photon count buys wavefront vertices, the probe buys their fewest (below
+        // that the cost no longer falls with the count)
+        let buys = scene.light.wavefront_vertices.is_none()
+            && scene.wavefront_vertices(PROBE_PHOTONS).is_some();
+        let probe = match buys {
+            true => DEFAULT_VERTICES.start() * PHOTONS_PER_VERTEX,
+            false => PROBE_PHOTONS,
+        };
         let opts = LightPassOptions {
-            photons: PROBE_PHOTONS,
+            photons: probe,
             seed: scene.settings.seed,
             shard: (0, 1),
         };
@@ -73,7 +81,7 @@ pub fn choose(
         let (caustic, _) = shoot(scene, &opts, &Silent)?;
         let indirect = shoot_indirect(scene, &opts, &Silent)?;
         let spent = t.elapsed().as_secs_f64().max(1e-6);
-        photons_per_second = traced(scene, PROBE_PHOTONS) as f64 / spent;
+        photons_per_second = traced(scene, probe) as f64 / spent;
         lighting = Some((caustic, indirect));
     }
     let settings = scene.settings;

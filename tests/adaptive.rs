@@ -1,4 +1,4 @@
-//! Adaptive lightmaps: flux is never lost to refinement, smooth light stays coarse, sharp
+//! Adaptive lightmaps of random photons: flux is never lost to refinement, smooth light stays coarse, sharp
 //! edges are refined, the memory budget holds, and the leaves' irradiance is unbiased.
 
 mod common;
@@ -8,7 +8,7 @@ use arvo::lightmap::adaptive::{self, Adaptive};
 use arvo::lightmap::quadtree::Quadtree;
 use arvo::lightmap::{Layout, Lightmap};
 use arvo::scene::Scene;
-use common::{BALL, floor_scene, scene};
+use common::{BALL, floor_scene, photon_scene};
 use std::sync::Arc;
 
 /// The light pass with texels `a` (None: fixed): the layout its lightmap is on, the
@@ -70,7 +70,7 @@ fn lit_tree<'a>(layout: &'a Layout, lm: &Lightmap) -> (&'a Quadtree, usize) {
 #[test]
 fn refinement_never_loses_flux() {
     for (middle, y) in [(BALL, 2.0), (MIRROR, -1.0)] {
-        let mut s = scene(&floor_scene(0.02, middle, y));
+        let mut s = photon_scene(&floor_scene(0.02, middle, y));
         let (_, fixed, fixed_ledger) = shoot(&mut s, 300_000, 7, None);
         let (layout, adapted, ledger) = shoot(&mut s, 300_000, 7, Some(default_adaptive()));
         assert!(
@@ -92,7 +92,7 @@ fn refinement_never_loses_flux() {
 
 #[test]
 fn smooth_light_through_an_index_one_ball_stays_coarse_and_unbiased() {
-    let mut s = scene(&floor_scene(0.02, BALL, 2.0));
+    let mut s = photon_scene(&floor_scene(0.02, BALL, 2.0));
     let fixed_area = s.layout.areas[0] as f64;
     let want = |u: f64, v: f64| {
         let (x, z) = (-1.0 + 2.0 * u, 1.0 - 2.0 * v);
@@ -166,7 +166,7 @@ fn smooth_light_through_an_index_one_ball_stays_coarse_and_unbiased() {
 
 #[test]
 fn a_sharp_caustic_edge_is_refined_and_the_flat_inside_is_not() {
-    let mut s = scene(&floor_scene(0.05, MIRROR, -1.0));
+    let mut s = photon_scene(&floor_scene(0.05, MIRROR, -1.0));
     let (layout, lm, _) = shoot(&mut s, 1 << 22, 4, Some(default_adaptive()));
     let (tree, _) = lit_tree(&layout, &lm);
     let fixed_side = 0.05;
@@ -210,7 +210,7 @@ fn a_sharp_caustic_edge_is_refined_and_the_flat_inside_is_not() {
 
 #[test]
 fn the_memory_budget_is_respected() {
-    let mut s = scene(&floor_scene(0.02, MIRROR, -1.0));
+    let mut s = photon_scene(&floor_scene(0.02, MIRROR, -1.0));
     let (free, _, _) = shoot(&mut s, 1 << 20, 5, Some(default_adaptive()));
     let unbounded = adaptive::bytes(&free);
     for budget in [unbounded / 2, unbounded / 8] {
@@ -246,7 +246,7 @@ fn the_memory_budget_is_respected() {
 
 #[test]
 fn adaptive_lightmaps_do_not_depend_on_the_thread_count() {
-    let mut s = scene(&floor_scene(0.02, MIRROR, -1.0));
+    let mut s = photon_scene(&floor_scene(0.02, MIRROR, -1.0));
     s.light.adaptive = Some(default_adaptive());
     let opts = LightPassOptions {
         photons: 400_000,
@@ -273,7 +273,7 @@ fn adaptive_lightmaps_do_not_depend_on_the_thread_count() {
 fn adaptive_trees_are_two_to_one_balanced() {
     // leaves that share an edge differ by at most one level, on a tree the mirror's sharp
     // caustic edge refines deeply (3 levels below the fixed texels)
-    let mut s = scene(&floor_scene(0.05, MIRROR, -1.0));
+    let mut s = photon_scene(&floor_scene(0.05, MIRROR, -1.0));
     let (layout, lm, _) = shoot(&mut s, 1 << 22, 4, Some(default_adaptive()));
     let (tree, _) = lit_tree(&layout, &lm);
     let leaves: Vec<([f64; 4], u32)> = tree
@@ -312,7 +312,7 @@ fn a_noise_target_keeps_every_lit_split_above_its_photon_floor() {
     // photons in any four lit sibling leaves stay above 300 (5 sigma of Poisson noise below
     // 400); dark siblings come only from the 2:1 balance, which splits a neighbour whatever it
     // holds. The default target splits much further, into lit groups with fewer.
-    let mut s = scene(&floor_scene(0.05, MIRROR, -1.0));
+    let mut s = photon_scene(&floor_scene(0.05, MIRROR, -1.0));
     let lit_sibling_sums = |s: &mut Scene, target: f64| -> Vec<u64> {
         let (layout, lm, _) = shoot(s, 1 << 20, 4, Some(Adaptive::from_mb(64.0, target)));
         let (tree, first) = lit_tree(&layout, &lm);

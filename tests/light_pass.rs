@@ -1,11 +1,11 @@
-//! Known-answer tests of the light pass and the lightmap store.
+//! Known-answer tests of the light pass's random photons and the lightmap store.
 
 mod common;
 
 use arvo::light_pass::{self, Ledger};
 use arvo::lightmap::{self, Lightmap, Mapping};
 use arvo::scene::Scene;
-use common::scene;
+use common::photon_scene;
 use glam::Vec3A;
 
 fn shoot(s: &Scene, photons: u64, seed: u64, shard: (u64, u64)) -> (Lightmap, Ledger) {
@@ -93,7 +93,7 @@ fn pass_through() -> String {
 
 #[test]
 fn index_one_sphere_passes_point_light_irradiance_through_texel_by_texel() {
-    let s = scene(&pass_through());
+    let s = photon_scene(&pass_through());
     let (lm, _) = shoot(&s, 1 << 20, 1, (0, 1));
     // E = I cos(theta) / r^2 = I h / r^3 for the light at height h = 2 above the floor
     let want = |x: f32, z: f32| 3.0 * 2.0 / (x * x + z * z + 4.0).powf(1.5);
@@ -139,7 +139,7 @@ type = "point"
 position = [0.0, 1.0, 0.0]
 intensity = [5.0, 5.0, 5.0]
 "#;
-    let s = scene(text);
+    let s = photon_scene(text);
     let (lm, ledger) = shoot(&s, 1 << 22, 2, (0, 1));
     let want = |x: f32, z: f32| 0.8 * 5.0 * 3.0 / (x * x + z * z + 9.0).powf(1.5);
     // the receiver's normal (edge_u x edge_v) points up, away from the mirror: its back side
@@ -213,7 +213,7 @@ edge_u = [1.0, 0.0, 0.0]
 edge_v = [0.0, 0.0, 1.0]
 radiance = [2.0, 2.0, 2.0]
 "#;
-    let s = scene(text);
+    let s = photon_scene(text);
     let (lm, ledger) = shoot(&s, 300_000, 3, (0, 1));
     let (inflow, outflow) = ledger.totals();
     let rel = (inflow as f64 - outflow as f64).abs() / inflow as f64;
@@ -235,7 +235,7 @@ radiance = [2.0, 2.0, 2.0]
     assert_eq!(stored, ledger.deposited);
 
     // a single point light and a single sphere target: every photon carries I * cone solid angle
-    let s = scene(&pass_through());
+    let s = photon_scene(&pass_through());
     let (lm, ledger) = shoot(&s, 100_000, 4, (0, 1));
     let omega = 2.0 * std::f64::consts::PI * (1.0 - 0.75f64.sqrt());
     let emitted = ledger.emitted[0] as f64 * lm.quantum[0] / lm.photons as f64;
@@ -283,7 +283,7 @@ irradiance = [1.0, 1.0, 1.0]
 "#,
             y = -d
         );
-        let s = scene(&text);
+        let s = photon_scene(&text);
         let (lm, _) = shoot(&s, 1 << 20, 5, (0, 1));
         lm.irradiance(&s.layout.areas)
             .iter()
@@ -307,7 +307,7 @@ irradiance = [1.0, 1.0, 1.0]
 
 #[test]
 fn shards_merge_into_exactly_the_single_run() {
-    let s = scene(&pass_through());
+    let s = photon_scene(&pass_through());
     let photons = 5 * light_pass::BATCH + 123;
     let (whole, _) = shoot(&s, photons, 9, (0, 1));
     let (mut a, _) = shoot(&s, photons, 9, (0, 2));
@@ -323,7 +323,7 @@ fn shards_merge_into_exactly_the_single_run() {
     assert_eq!(d.photons, 2 * photons);
     // a lightmap of another scene is refused
     let (other, _) = shoot(
-        &scene(&pass_through().replace("radius = 0.5", "radius = 0.4")),
+        &photon_scene(&pass_through().replace("radius = 0.5", "radius = 0.4")),
         photons,
         9,
         (0, 1),
@@ -333,7 +333,7 @@ fn shards_merge_into_exactly_the_single_run() {
 
 #[test]
 fn stored_and_reloaded_lightmap_renders_a_bit_identical_image() {
-    let s = scene(&pass_through());
+    let s = photon_scene(&pass_through());
     let (lm, _) = shoot(&s, 200_000, 11, (0, 1));
     let dir = common::temp_dir("store");
     let path = dir.join("lm.exr");
@@ -364,11 +364,11 @@ fn stored_and_reloaded_lightmap_renders_a_bit_identical_image() {
 fn two_pass_fills_the_shadow_of_a_pass_through_sphere_with_the_direct_light() {
     // With index 1.0 the sphere changes nothing: two-pass must equal a render without it
     // (where shadow rays see the light directly) on the floor under the sphere.
-    let with = scene(&pass_through());
+    let with = photon_scene(&pass_through());
     let (lm, _) = shoot(&with, 1 << 21, 12, (0, 1));
     let e = lm.irradiance(&with.layout.areas);
     let a = common::render_with(&with, e.clone());
-    let without = scene(&pass_through().replace(
+    let without = photon_scene(&pass_through().replace(
         "material = \"air_glass\"\ncenter = [0.0, 1.0, 0.0]\nradius = 0.5",
         "material = \"floor\"\ncenter = [0.0, -5.0, 0.0]\nradius = 0.1",
     ));
@@ -402,13 +402,13 @@ fn specular_planes_and_lightless_scenes() {
     let text = pass_through()
         .replace("type = \"sphere\"\nmaterial = \"air_glass\"\ncenter = [0.0, 1.0, 0.0]\nradius = 0.5", "type = \"plane\"\nmaterial = \"silver\"\npoint = [2.0, 0.0, 0.0]\nnormal = [-1.0, 0.0, 0.0]")
         .replace("[materials.air_glass]\ntype = \"dielectric\"\nior = 1.0", "[materials.silver]\ntype = \"mirror\"");
-    let s = scene(&text);
+    let s = photon_scene(&text);
     assert_eq!(s.targets.len(), 1);
     let (lm, ledger) = shoot(&s, 100_000, 13, (0, 1));
     assert!(ledger.deposited.iter().sum::<u128>() > 0 && lm.counts.iter().any(|&c| c > 0));
     // without lights the light pass shoots nothing and panics on nothing
     let lit = pass_through();
-    let dark = scene(&lit[..lit.find("[[lights]]").expect("a light")]);
+    let dark = photon_scene(&lit[..lit.find("[[lights]]").expect("a light")]);
     assert!(dark.lights.is_empty());
     let (lm, ledger) = shoot(&dark, 50_000, 14, (0, 1));
     assert_eq!(ledger, Ledger::default());
@@ -419,7 +419,7 @@ fn specular_planes_and_lightless_scenes() {
 fn texels_beyond_the_budget_coarsen_with_a_warning() {
     // 1 mm texels on the 2 m floor would be 2 x 2000^2 = 8M texels, over the 6 Mi budget: the
     // size grows until the layout fits, and the scene says so
-    let s = scene(&common::floor_scene(0.001, common::BALL, 2.0));
+    let s = photon_scene(&common::floor_scene(0.001, common::BALL, 2.0));
     assert!(s.layout.texels() <= 6 << 20, "{} texels", s.layout.texels());
     assert!(s.layout.texel_size > 0.001, "{}", s.layout.texel_size);
     let warning = s
@@ -432,7 +432,7 @@ fn texels_beyond_the_budget_coarsen_with_a_warning() {
         "{w}"
     );
     // and a size that fits is kept, silently
-    let fits = scene(&common::floor_scene(0.01, common::BALL, 2.0));
+    let fits = photon_scene(&common::floor_scene(0.01, common::BALL, 2.0));
     assert_eq!(fits.layout.texel_size, 0.01);
     assert!(fits.warnings.iter().all(|w| !w.contains("texel_size")));
 }
@@ -487,7 +487,8 @@ fn per_triangle_mesh_lightmaps_hold_the_analytic_irradiance() {
         "[[shapes]]\ntype = \"mesh\"\nmaterial = \"floor\"\nfile = \"floor.obj\"",
     );
     assert!(text.contains("floor.obj"));
-    let s = arvo::scene::parse(&text, &dir.join("scene.toml")).unwrap();
+    let mut s = arvo::scene::parse(&text, &dir.join("scene.toml")).unwrap();
+    s.light.wavefront = arvo::scene::Wavefront::Off;
     let p = &s.layout.patches[0];
     let Mapping::Triangles { n, count } = p.mapping else {
         panic!("a mesh patch, got {:?}", p.mapping)

@@ -58,7 +58,7 @@ fn mtl_materials_render_as_the_same_materials_written_in_the_scene() {
     // groups): the same caustic flux to the quantum and the same image bytes
     let dir = temp_dir("mtl");
     let obj = write_obj(&dir, MTL);
-    let from_mtl = scene(&scene_text(&obj, "mtl", ""));
+    let from_mtl = common::photon_scene(&scene_text(&obj, "mtl", ""));
     // the same geometry split by hand: each group as its own OBJ with a scene material
     let text = std::fs::read_to_string(&obj).unwrap();
     let ball_at = text.find("g ball").unwrap();
@@ -69,7 +69,7 @@ fn mtl_materials_render_as_the_same_materials_written_in_the_scene() {
     ball += &text[ball_at..];
     let ball_obj = dir.join("ball.obj");
     std::fs::write(&ball_obj, ball).unwrap();
-    let by_hand = scene(&format!(
+    let by_hand = common::photon_scene(&format!(
         "{}[[shapes]]\ntype = \"mesh\"\nmaterial = \"glass\"\nfile = {:?}\n",
         scene_text(
             &quad_obj,

@@ -129,7 +129,7 @@ radiance = [10.0, 10.0, 10.0]
 
 #[test]
 fn two_pass_and_light_tracing_agree_on_diffuse_pixels_as_budgets_grow() {
-    let s = scene(BALL);
+    let s = common::photon_scene(BALL);
     let mask = diffuse_mask(&s);
     let reference = light_trace(&s, 16_000_000, 3, u32::MAX, &|| {});
     let errors: Vec<Metrics> = [3_000u64, 30_000, 300_000]
@@ -160,7 +160,7 @@ fn two_pass_and_light_tracing_agree_on_diffuse_pixels_as_budgets_grow() {
 
 #[test]
 fn every_integrators_error_falls_with_its_budget() {
-    let s = scene(BALL);
+    let s = common::photon_scene(BALL);
     let mask = diffuse_mask(&s);
     let falls = |name: &str, images: Vec<Image>, reference: Image| {
         let e: Vec<f64> = images

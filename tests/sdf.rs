@@ -326,7 +326,7 @@ type = "point"
 position = [0.0, 2.0, 0.0]
 intensity = [3.0, 3.0, 3.0]
 "#;
-    let s = scene(text);
+    let s = common::photon_scene(text);
     let lm = common::shoot(&s, 1 << 20, 6, (0, 1)).0.lightmap;
     let e = lm.irradiance(&s.layout.areas);
     // the +y chart (face 2) spans z (u) and x (v) over the (padded) bounds, about [-1, 1]

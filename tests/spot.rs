@@ -45,7 +45,7 @@ fn direct_light_from_a_spot_falls_off_linearly_in_angle() {
 #[test]
 fn the_light_pass_carries_a_spots_falloff_through_glass() {
     // an index-1.0 ball passes the light unchanged: the lightmap must hold I f cos / r^2
-    let s = scene(&spot_scene(common::BALL));
+    let s = common::photon_scene(&spot_scene(common::BALL));
     let (lighting, _) = common::shoot(&s, 1 << 21, 3, (0, 1));
     let e = lighting.lightmap.irradiance(&s.layout.areas);
     let p = &s.layout.patches[0];

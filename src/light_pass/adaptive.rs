@@ -38,7 +38,7 @@ pub(super) fn run_adaptive(
     adaptive: &Adaptive,
     batch_done: &(dyn Fn() + Sync),
 ) -> Result<(Lighting, Ledger), String> {
-    let sources = Sources::new(scene, indirect);
+    let sources = Sources::new(scene, indirect, opts.photons);
     // the pilot's photons leave every light, those the wavefronts stand in for too
     let every = Sources::photons_only(scene, indirect);
     let tracer = every.tracer(layout);

@@ -127,7 +127,7 @@ fn shoot_fixed(
     opts: &LightPassOptions,
     batch_done: &(dyn Fn() + Sync),
 ) -> (Lighting, Ledger) {
-    let sources = Sources::new(scene, indirect);
+    let sources = Sources::new(scene, indirect, opts.photons);
     let tracer = sources.tracer(layout);
     let texels = Texels::new(layout.texels());
     let batches = shard_batches(opts.photons, opts.shard);
@@ -143,7 +143,7 @@ fn shoot_fixed(
 pub fn traced_batches(scene: &Scene, photons: u64, indirect: bool, shard: (u64, u64)) -> u64 {
     let mine = shard_batches(photons, shard);
     let pilot = match scene.light.adaptive {
-        Some(_) => Sources::new(scene, indirect)
+        Some(_) => Sources::new(scene, indirect, photons)
             .pilot_photons(photons)
             .div_ceil(BATCH),
         None => 0,
@@ -162,9 +162,12 @@ struct Sources<'a> {
 }
 
 impl<'a> Sources<'a> {
-    /// The caustic population of `scene`, or (`indirect`) its indirect one.
-    fn new(scene: &'a Scene, indirect: bool) -> Self {
-        let wavefronts = (!indirect).then(|| Wavefronts::new(scene)).flatten();
+    /// The caustic population of `scene` for a run of `photons` photons, or (`indirect`) its
+    /// indirect one.
+    fn new(scene: &'a Scene, indirect: bool, photons: u64) -> Self {
+        let wavefronts = (!indirect)
+            .then(|| Wavefronts::new(scene, photons))
+            .flatten();
         let covered = |l: usize| wavefronts.as_ref().is_some_and(|w| w.covers(l));
         Sources {
             scene,

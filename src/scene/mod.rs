@@ -18,7 +18,8 @@ pub use material::Material;
 pub use mesh::{Mesh, load_obj, placement};
 pub use overrides::{Overrides, load_with};
 pub use settings::{
-    DEFAULT_WAVEFRONT_VERTICES, LightSettings, MAX_DEPTH, RenderSettings, WAVEFRONT_VERTICES,
+    DEFAULT_VERTICES, LightSettings, MAX_DEPTH, PHOTONS_PER_VERTEX, RenderSettings,
+    VERTICES_PER_TRIANGLE, WAVEFRONT_VERTICES, Wavefront,
 };
 
 use crate::accel::Accel;
@@ -56,4 +57,35 @@ pub struct Scene {
     /// True when the shutter is open for a while and some object moves: then every path and
     /// photon carries a time in the shutter.
     pub motion_blur: bool,
+    /// What of the specular geometry default wavefronts must resolve.
+    pub specular: SpecularGeometry,
+}
+
+/// The specular geometry as the default wavefronts (`Wavefront::Auto`) judge it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SpecularGeometry {
+    /// Triangles of specular meshes.
+    pub triangles: u64,
+    /// Whether some distance field is specular (sphere-traced hits: left to photons unless
+    /// wavefronts are asked for).
+    pub distance_fields: bool,
+}
+
+impl Scene {
+    /// Whether wavefronts stand in for photons where they can in a run of `photons` photons,
+    /// and at how many vertices.
+    pub fn wavefront_vertices(&self, photons: u64) -> Option<u64> {
+        let vertices = self.light.wavefront_budget(photons);
+        let resolved = !self.specular.distance_fields
+            && self
+                .specular
+                .triangles
+                .saturating_mul(VERTICES_PER_TRIANGLE)
+                <= vertices;
+        match self.light.wavefront {
+            Wavefront::Off => None,
+            Wavefront::Auto if !resolved => None,
+            Wavefront::Auto | Wavefront::On => Some(vertices),
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! Command-line overrides of a scene file's settings, applied when the scene is loaded and then
 //! validated once, so every command means the same by the same flag.
 
-use super::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET, Scene, build};
+use super::{DEFAULT_BUDGET_MB, DEFAULT_NOISE_TARGET, Scene, Wavefront, build};
 use crate::error::{Error, Result};
 use crate::lightmap::adaptive::{Adaptive, coarsest_bytes};
 use std::path::Path;
@@ -80,14 +80,14 @@ impl Overrides {
             scene.light.indirect = false;
             scene.indirect_layout = None;
         }
-        let vertices = self.wavefront_vertices.or(scene.light.wavefront);
         scene.light.wavefront = match (self.wavefront, self.wavefront_vertices) {
-            (Some(false), _) => None,
-            (Some(true), _) | (None, Some(_)) => {
-                Some(vertices.unwrap_or(super::DEFAULT_WAVEFRONT_VERTICES))
-            }
+            (Some(false), _) => Wavefront::Off,
+            (Some(true), _) | (None, Some(_)) => Wavefront::On,
             (None, None) => scene.light.wavefront,
         };
+        if self.wavefront_vertices.is_some() {
+            scene.light.wavefront_vertices = self.wavefront_vertices;
+        }
         if self.fixed_texels {
             scene.light.adaptive = None;
             return;

@@ -120,17 +120,49 @@ pub struct LightSettings {
     pub adaptive: Option<Adaptive>,
     /// Light that bounced off diffuse surfaces too (`[lightmap] indirect`).
     pub indirect: bool,
-    /// Caustic wavefronts for the lights they cover (`[lightmap] wavefront`): the vertices a
-    /// run may trace, or None for random photons only.
-    pub wavefront: Option<u64>,
+    /// Where caustic wavefronts stand in for random photons (`[lightmap] wavefront`).
+    pub wavefront: Wavefront,
+    /// The wavefronts' vertex budget (`[lightmap] wavefront_vertices`), or None for one
+    /// vertex per `PHOTONS_PER_VERTEX` photons.
+    pub wavefront_vertices: Option<u64>,
 }
 
-/// Default vertex budget of caustic wavefronts: glass_ball's wavefront light pass takes
-/// about 1.2 s at it on 2 cores (caustic-pixel relMSE 0.0087 at 160x120, against 0.048 from
-/// adaptive photons in the same time).
-pub const DEFAULT_WAVEFRONT_VERTICES: u64 = 1 << 16;
+/// Where caustic wavefronts stand in for the random photons of point, spot and directional
+/// lights.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wavefront {
+    /// Nowhere: random photons for every light (`wavefront = false`).
+    Off,
+    /// Where their grids resolve the specular geometry (the default): no specular distance
+    /// field, and at least `VERTICES_PER_TRIANGLE` vertices per specular triangle.
+    Auto,
+    /// For every light they can cover (`wavefront = true`).
+    On,
+}
+
+/// Photons a wavefront vertex stands for where no vertex budget is given: glass_ball's
+/// 2M photons buy 15,625 vertices, whose light pass takes 0.35 s on 2 cores (caustic-pixel
+/// relMSE 0.011 at 160x120, against 0.048 from its 2M adaptive photons in 1.1 s).
+pub const PHOTONS_PER_VERTEX: u64 = 128;
+/// Wavefront vertices per specular triangle the default (`Wavefront::Auto`) asks for: a
+/// coarser grid cannot follow the folds a smooth-shaded mesh draws at its edges (on pool,
+/// 37,632 triangles, 65k vertices leave a caustic-pixel relMSE of 0.53 where 4M photons
+/// leave 0.039).
+pub const VERTICES_PER_TRIANGLE: u64 = 16;
 /// Fewest and most wavefront vertices a run may ask for.
 pub const WAVEFRONT_VERTICES: std::ops::RangeInclusive<u64> = 16..=(1 << 32);
+/// Fewest and most vertices the photon count buys where no budget is given.
+pub const DEFAULT_VERTICES: std::ops::RangeInclusive<u64> = 1024..=(1 << 24);
+
+impl LightSettings {
+    /// The wavefronts' vertex budget in a run of `photons` photons: the one given, or one
+    /// per `PHOTONS_PER_VERTEX` photons (1024 to 16 Mi).
+    pub fn wavefront_budget(&self, photons: u64) -> u64 {
+        self.wavefront_vertices.unwrap_or_else(|| {
+            (photons / PHOTONS_PER_VERTEX).clamp(*DEFAULT_VERTICES.start(), *DEFAULT_VERTICES.end())
+        })
+    }
+}
 
 /// Largest accepted adaptive lightmap budget (MB).
 pub const MAX_BUDGET_MB: f64 = 65536.0;
@@ -174,7 +206,10 @@ impl LightSettings {
                 self.max_depth
             ));
         }
-        if let Some(n) = self.wavefront.filter(|n| !WAVEFRONT_VERTICES.contains(n)) {
+        if let Some(n) = self
+            .wavefront_vertices
+            .filter(|n| !WAVEFRONT_VERTICES.contains(n))
+        {
             return Err(format!(
                 "lightmap.wavefront_vertices (--wavefront-vertices): expected {} to {}, got {n}",
                 WAVEFRONT_VERTICES.start(),

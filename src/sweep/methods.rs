@@ -6,7 +6,7 @@ use crate::image_io::Image;
 use crate::light_pass::LightPassOptions;
 use crate::reference::{light_trace, path_trace};
 use crate::render::{Silent, two_pass};
-use crate::scene::Scene;
+use crate::scene::{Scene, Wavefront};
 
 /// One curve of a sweep.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -92,7 +92,8 @@ impl Method {
         Ok(match self {
             Method::FixedTexels(_) | Method::Adaptive => two_pass_of(scene, budget)?,
             Method::Wavefront => {
-                scene.light.wavefront = Some(budget);
+                scene.light.wavefront = Wavefront::On;
+                scene.light.wavefront_vertices = Some(budget);
                 two_pass_of(scene, 4 * budget)?
             }
             Method::TimeBudget => {

@@ -240,7 +240,7 @@ fn plan(
     for texel in [2.0 * default_texel, default_texel, 0.5 * default_texel] {
         let mut s = scene_at(Some(texel))?;
         s.light.adaptive = None;
-        s.light.wavefront = None;
+        s.light.wavefront = crate::scene::Wavefront::Off;
         let size = s.layout.texel_size;
         let swept =
             |m: &Method| matches!(m, Method::FixedTexels(t) if (t - size).abs() <= 0.01 * size);
@@ -258,7 +258,7 @@ fn plan(
     wavefront.light.adaptive = Some(opts.adaptive);
     plan.push((Method::Wavefront, wavefront));
     base.light.adaptive = Some(opts.adaptive);
-    base.light.wavefront = None;
+    base.light.wavefront = crate::scene::Wavefront::Off;
     plan.push((Method::Adaptive, base));
     plan.push((Method::TimeBudget, scene_at(None)?));
     if !opts.two_pass_only {

@@ -10,6 +10,15 @@ pub fn scene(text: &str) -> Scene {
     arvo::scene::parse(text, Path::new("test.toml")).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// A scene from TOML text with random photons for every light: for tests of the photon
+/// estimator (by default wavefronts stand in for the photons of point, spot and directional
+/// lights wherever they resolve the specular geometry).
+pub fn photon_scene(text: &str) -> Scene {
+    let mut s = scene(text);
+    s.light.wavefront = arvo::scene::Wavefront::Off;
+    s
+}
+
 /// Renders without progress reporting.
 pub fn render(scene: &Scene) -> Image {
     arvo::eye_pass::render(scene, None, &|| {})

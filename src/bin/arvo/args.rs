@@ -81,8 +81,10 @@ pub struct AdaptiveArgs {
     /// only, as `[lightmap] indirect = false`.
     #[arg(long)]
     pub no_indirect: bool,
-    /// Caustic wavefronts instead of random photons for point, spot and directional lights
-    /// (deterministic beams, no noise), as `[lightmap] wavefront = true`.
+    /// Caustic wavefronts instead of random photons for every point, spot and directional
+    /// light they can cover (deterministic beams, no noise), as `[lightmap] wavefront = true`.
+    /// Without it or --no-wavefront they stand in where their grids resolve the specular
+    /// geometry: no specular distance field, and 16 vertices or more per specular triangle.
     #[arg(long, conflicts_with = "no_wavefront")]
     pub wavefront: bool,
     /// Random photons for every light, as `[lightmap] wavefront = false`.
@@ -90,7 +92,7 @@ pub struct AdaptiveArgs {
     pub no_wavefront: bool,
     /// Vertex budget of the wavefronts: half go to the base grids, and splits where vertices
     /// disagree or the landing map bends add what they need, 3 levels at most (implies
-    /// --wavefront; default 65536).
+    /// --wavefront; default one per 128 photons, 1024 to 16 Mi).
     #[arg(long, value_name = "N", conflicts_with = "no_wavefront")]
     pub wavefront_vertices: Option<u64>,
 }

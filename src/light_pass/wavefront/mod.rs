@@ -100,11 +100,11 @@ impl WavefrontStats {
 }
 
 impl<'a> Wavefronts<'a> {
-    /// The wavefronts `scene` asks for (`scene.light.wavefront`), or None where it asks for
-    /// none or none applies: they cover point, spot and directional lights in scenes without
-    /// dispersion or motion blur.
-    pub(super) fn new(scene: &'a Scene) -> Option<Self> {
-        let vertices = scene.light.wavefront?;
+    /// The wavefronts `scene` asks for in a run of `photons` photons
+    /// (`Scene::wavefront_vertices`), or None where it asks for none or none applies: they
+    /// cover point, spot and directional lights in scenes without dispersion or motion blur.
+    pub(super) fn new(scene: &'a Scene, photons: u64) -> Option<Self> {
+        let vertices = scene.wavefront_vertices(photons)?;
         if scene.spectral || scene.motion_blur {
             return None;
         }
@@ -171,6 +171,7 @@ impl<'a> Wavefronts<'a> {
     /// An adaptive lightmap's pilot: the wavefronts at a quarter of the budget (at least
     /// 4096 vertices) on `layout`, each beam a point at the centre of its landing triangle
     /// with its flux (quanta of `quantum` for `opts.photons` photons, summed over channels).
+    /// Every shard traces all of it, so that all build the same trees.
     pub(super) fn pilot(
         &self,
         layout: &Layout,
@@ -178,7 +179,11 @@ impl<'a> Wavefronts<'a> {
         opts: &LightPassOptions,
     ) -> Vec<PilotPoint> {
         let vertices = (self.vertices / 4).max(4096);
-        self.trace(layout, Sink::Pilot, quantum, opts, vertices).1
+        let whole = LightPassOptions {
+            shard: (0, 1),
+            ..*opts
+        };
+        self.trace(layout, Sink::Pilot, quantum, &whole, vertices).1
     }
 
     /// `splat` or `pilot` at a budget of `vertices`.

@@ -6,7 +6,9 @@ mod sdf;
 mod shapes;
 
 use super::file::{LightmapFile, RenderFile, SceneFile};
-use super::{Camera, Light, LightSettings, Material, RenderSettings, Scene};
+use super::{
+    Camera, Light, LightSettings, Material, RenderSettings, Scene, SpecularGeometry, Wavefront,
+};
 use crate::accel::{Accel, Motion, PrimInfo};
 use crate::error::{Error, Result};
 use crate::geometry::{Plane, Quad, Shape};
@@ -250,6 +252,17 @@ impl<'a> Builder<'a> {
             &light,
             &motions,
         );
+        let specular = SpecularGeometry {
+            triangles: self
+                .prims
+                .iter()
+                .filter(|p| is_specular(p.1.material) && matches!(p.0, Shape::Triangle(_)))
+                .count() as u64,
+            distance_fields: self
+                .prims
+                .iter()
+                .any(|p| is_specular(p.1.material) && matches!(p.0, Shape::Sdf(_))),
+        };
         let spectral = self
             .prims
             .iter()
@@ -268,6 +281,7 @@ impl<'a> Builder<'a> {
             hash,
             spectral,
             motion_blur,
+            specular,
         })
     }
 
@@ -318,7 +332,12 @@ fn light_settings(l: &LightmapFile) -> Checked<LightSettings> {
         max_depth: l.max_depth,
         adaptive: l.adaptive.then_some(adaptive),
         indirect: l.indirect,
-        wavefront: l.wavefront.then_some(l.wavefront_vertices),
+        wavefront: match (l.wavefront, l.wavefront_vertices) {
+            (Some(false), _) => Wavefront::Off,
+            (Some(true), _) | (None, Some(_)) => Wavefront::On,
+            (None, None) => Wavefront::Auto,
+        },
+        wavefront_vertices: l.wavefront_vertices,
     };
     light.validate()?;
     Ok(light)

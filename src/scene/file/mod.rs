@@ -120,10 +120,11 @@ pub struct LightmapFile {
     pub noise_target: f64,
     /// Also light that bounced between diffuse surfaces (a second photon population).
     pub indirect: bool,
-    /// Caustic wavefronts instead of random photons for the lights they cover.
-    pub wavefront: bool,
-    /// Vertex budget of the wavefronts.
-    pub wavefront_vertices: u64,
+    /// Caustic wavefronts instead of random photons for the lights they cover (default:
+    /// where they resolve the specular geometry).
+    pub wavefront: Option<bool>,
+    /// Vertex budget of the wavefronts (implies `wavefront`; default: one per 128 photons).
+    pub wavefront_vertices: Option<u64>,
 }
 
 impl Default for LightmapFile {
@@ -136,8 +137,8 @@ impl Default for LightmapFile {
             budget_mb: DEFAULT_BUDGET_MB,
             noise_target: DEFAULT_NOISE_TARGET,
             indirect: true,
-            wavefront: false,
-            wavefront_vertices: crate::scene::DEFAULT_WAVEFRONT_VERTICES,
+            wavefront: None,
+            wavefront_vertices: None,
         }
     }
 }
