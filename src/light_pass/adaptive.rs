@@ -85,7 +85,7 @@ pub(super) fn run_adaptive(
     // adds no noise, as if it shot photons without end
     let scale = match sources.emission.shoots() {
         true => opts.photons as f64 / pilot.photons.max(1) as f64,
-        false => 1e12,
+        false => f64::INFINITY,
     };
     let trees = adaptive::trees(layout, &points, scale, adaptive)?;
     let layout = layout.refine(trees)?;

@@ -105,9 +105,7 @@ impl<'a> Emission<'a> {
         let (ray, flux) = self.lights[l].aimed_photon(&self.targets, &self.world, rng)?;
         let (lambda, w) = crate::spectrum::sample(self.spectral, rng.random());
         let quanta: [u64; 3] = std::array::from_fn(|c| {
-            (flux[c] * w[c] as f64 / prob / self.quantum[c])
-                .round()
-                .min(1e18) as u64
+            super::ledger::quanta((flux[c] * w[c] as f64 / prob / self.quantum[c]).min(1e18))
         });
         (quanta != [0; 3]).then_some((ray, quanta, lambda))
     }

@@ -1,5 +1,21 @@
 //! Where a light pass's flux went, booked exactly in integer quanta.
 
+/// `x` quanta rounded to the nearest count, halves up, as `x.round()` gives them (0 for
+/// negative or NaN amounts, saturating above): without the call to libm's `round` that the
+/// baseline x86-64 target makes, which the photon and beam loops pay several times a step.
+#[inline]
+pub(super) fn quanta(x: f64) -> u64 {
+    // every f64 from 2^52 on is an integer; below it the fraction is exact
+    if x.is_nan() || x <= 0.0 {
+        return 0;
+    }
+    if x >= (1u64 << 52) as f64 {
+        return x as u64;
+    }
+    let t = x as u64;
+    t + (x - t as f64 >= 0.5) as u64
+}
+
 /// Where the emitted flux went, in quanta per channel: emitted + roulette_gained equals
 /// deposited + absorbed + diffuse_absorbed + escaped + dropped + capped + pruned +
 /// roulette_lost, exactly. `stored` (indirect photons) is flux that passed a diffuse vertex where it was
@@ -112,4 +128,41 @@ pub struct Watts {
     pub stored: f64,
     /// Wavefront branches below the contribution threshold.
     pub pruned: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::quanta;
+
+    #[test]
+    fn quanta_round_as_f64_round_does() {
+        let two52 = (1u64 << 52) as f64;
+        let cases = [
+            0.0,
+            -0.0,
+            -0.7,
+            0.3,
+            0.49999999999999994,
+            0.5,
+            1.5,
+            2.5,
+            1e6 + 0.5,
+            two52 - 0.5,
+            two52 - 1.5,
+            two52,
+            two52 + 2.0,
+            1e18,
+            1e30,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        for x in cases {
+            assert_eq!(quanta(x), x.round().max(0.0) as u64, "{x}");
+        }
+        // and a sweep of halves and near-halves
+        for i in 0..100_000u64 {
+            let x = i as f64 * 0.25 + (i % 7) as f64 * 1e-17;
+            assert_eq!(quanta(x), x.round() as u64, "{x}");
+        }
+    }
 }

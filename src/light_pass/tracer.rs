@@ -5,6 +5,7 @@
 //! little of its flux, and every quantum of flux is booked in the ledger.
 
 use super::emission::Emission;
+use super::ledger::quanta;
 use super::{BATCH, LIGHT_SALT, Ledger, LightPassOptions, ROULETTE_BELOW};
 use crate::accel::SurfaceHit;
 use crate::geometry::offset_origin;
@@ -103,7 +104,7 @@ pub(super) struct Landing {
 #[inline]
 fn scaled(n: [u64; 3], f: Vec3A) -> [u64; 3] {
     let f = f.to_array();
-    std::array::from_fn(|c| (n[c] as f64 * f[c].clamp(0.0, 1.0) as f64).round() as u64)
+    std::array::from_fn(|c| quanta(n[c] as f64 * f[c].clamp(0.0, 1.0) as f64))
 }
 
 impl PhotonTracer<'_> {
@@ -227,7 +228,7 @@ impl PhotonTracer<'_> {
                 if rng.random::<f64>() >= p {
                     return Ledger::book(&mut ledger.roulette_lost, n);
                 }
-                let boosted: [u64; 3] = std::array::from_fn(|c| (n[c] as f64 / p).round() as u64);
+                let boosted: [u64; 3] = std::array::from_fn(|c| quanta(n[c] as f64 / p));
                 Ledger::book(
                     &mut ledger.roulette_gained,
                     std::array::from_fn(|c| boosted[c] - n[c]),

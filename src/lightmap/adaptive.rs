@@ -425,6 +425,14 @@ impl Judge {
         if (pts.len() as u64) < MIN_PILOT {
             return None;
         }
+        let r = cell.rect(grid.w, grid.h);
+        let child_area = 0.25 * patch_area * (r[2] - r[0]) * (r[3] - r[1]);
+        // a run without noise loses nothing to finer texels: lit cells go down to the fixed
+        // texels at least
+        if self.scale == f64::INFINITY && cell.depth < grid.level {
+            let s: f64 = pts.iter().map(|p| p.flux as f64).sum();
+            return (s > 0.0).then(|| s / child_area.max(f64::MIN_POSITIVE));
+        }
         let (mut s16, mut q_sum) = ([0f64; 16], 0f64);
         for p in pts {
             let (gx, gy) = grid.sub_cell(p, cell, 2);
@@ -446,8 +454,6 @@ impl Judge {
             let mean = s / sums.len() as f64;
             sums.iter().map(|x| (x - mean).powi(2)).sum::<f64>()
         };
-        let r = cell.rect(grid.w, grid.h);
-        let child_area = 0.25 * patch_area * (r[2] - r[0]) * (r[3] - r[1]);
         // light from beams finer than half the cell: split where it is not uniform
         let half = 0.5 * (r[2] - r[0]).min(r[3] - r[1]);
         let fine: f64 = pts

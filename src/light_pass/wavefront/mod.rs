@@ -407,7 +407,7 @@ impl Run<'_> {
         // quanta per unit of a vertex's flux density: a third of the triangle each
         let k: [f64; 3] = self.scale.map(|s| s * measure / 3.0);
         let quanta = |x: DVec3, f: f64| -> [u64; 3] {
-            [x.x * k[0], x.y * k[1], x.z * k[2]].map(|q| (q * f).round().max(0.0) as u64)
+            [x.x * k[0], x.y * k[1], x.z * k[2]].map(|q| super::ledger::quanta(q * f))
         };
         let book = |column: &mut [u128; 3], emitted: &mut [u128; 3], q: [u64; 3]| {
             Ledger::book(column, q);
@@ -463,12 +463,20 @@ impl Run<'_> {
                                 pieces.push((at, 1.0));
                                 total = 1.0;
                             }
+                            // booked once for the beam: the same sums as piece by piece
+                            let mut handed = [0u128; 3];
                             for &(texel, area) in pieces.iter() {
                                 let q = quanta(flux, area / total);
                                 if let Sink::Texels(texels) = self.sink {
                                     texels.deposit(texel, q);
                                 }
-                                book(&mut ledger.deposited, &mut ledger.emitted, q);
+                                for (h, q) in handed.iter_mut().zip(q) {
+                                    *h += q as u128;
+                                }
+                            }
+                            for (c, h) in handed.into_iter().enumerate() {
+                                ledger.deposited[c] += h;
+                                ledger.emitted[c] += h;
                             }
                         }
                         [Some(_), Some(_)] => {}
