@@ -200,7 +200,7 @@ pub fn trees(
         .iter()
         .map(|p| p.root_grid().map(Grid::new))
         .collect();
-    let mut used = coarsest_bytes(layout);
+    let used = coarsest_bytes(layout);
     if used > opts.budget_bytes {
         return Err(format!(
             "a lightmap budget of {:.3} MB is below the {:.3} MB the coarsest adaptive lightmap of this scene needs",
@@ -208,6 +208,31 @@ pub fn trees(
             used as f64 / MB
         ));
     }
+    // best split first matters only where the budget binds: split in any order first (the
+    // least set of splits that every paying split and the balance ask for does not depend on
+    // the order), and best first again only if some split did not fit
+    let splits = refine(layout, &grids, pilot, scale, opts, used, false)
+        .or_else(|| refine(layout, &grids, pilot, scale, opts, used, true))
+        .expect("a best-first refinement skips what does not fit");
+    Ok(grids
+        .iter()
+        .zip(&splits)
+        .map(|(g, s)| g.map(|g| Quadtree::from_splits(g.w, g.h, |c| s.contains(&c))))
+        .collect())
+}
+
+/// The split cells of every patch's tree (see `trees`), with `used` bytes taken already:
+/// candidates best first (`best_first`, skipping splits that do not fit the budget), or in
+/// any order, giving up (None) at the first split that does not fit.
+fn refine(
+    layout: &Layout,
+    grids: &[Option<Grid>],
+    pilot: &[PilotPoint],
+    scale: f64,
+    opts: &Adaptive,
+    mut used: usize,
+    best_first: bool,
+) -> Option<Vec<FxHashSet<Cell>>> {
     let mut points: Vec<Vec<Point>> = vec![Vec::new(); layout.patches.len()];
     let mut roots: Vec<Vec<u32>> = vec![Vec::new(); layout.patches.len()];
     for p in pilot {
@@ -218,7 +243,7 @@ pub fn trees(
         }
     }
     let mut r = Refiner {
-        grids: &grids,
+        grids,
         areas: layout
             .patches
             .iter()
@@ -235,7 +260,10 @@ pub fn trees(
         },
         ranges: vec![FxHashMap::default(); layout.patches.len()],
         splits: vec![FxHashSet::default(); layout.patches.len()],
-        heap: BinaryHeap::new(),
+        queue: match best_first {
+            true => Queue::Best(BinaryHeap::new()),
+            false => Queue::Any(Vec::new()),
+        },
         points,
         scratch: Vec::new(),
     };
@@ -243,8 +271,9 @@ pub fn trees(
         let Some(Grid { w, h, .. }) = *g else {
             continue;
         };
-        let keys = roots[patch].iter().map(|&r| r as usize);
-        let starts = bucket(&mut r.points[patch], keys, (w * h) as usize, &mut r.scratch);
+        let mut starts = vec![0; (w * h) as usize + 1];
+        let root_of = |i: usize, _: &Point| roots[patch][i] as usize;
+        bucket(&mut r.points[patch], root_of, &mut starts, &mut r.scratch);
         let roots: Vec<(u32, std::ops::Range<usize>)> = (0..(w * h) as usize)
             .filter(|&r| starts[r + 1] > starts[r])
             .map(|r| (r as u32, starts[r]..starts[r + 1]))
@@ -260,25 +289,47 @@ pub fn trees(
         }
     }
     const SPLIT_BYTES: usize = 3 * TEXEL_BYTES + 4 * NODE_BYTES;
-    while let Some(c) = r.heap.pop() {
+    let mut needed = Vec::new();
+    while let Some(c) = r.queue.pop() {
         if r.splits[c.patch].contains(&c.cell) {
             continue;
         }
-        let mut needed = Vec::new();
+        needed.clear();
         r.balanced_closure(c.patch, c.cell, &mut needed);
         if used + needed.len() * SPLIT_BYTES > opts.budget_bytes {
+            if !best_first {
+                return None;
+            }
             continue; // a split that needs fewer balancing splits may still fit
         }
         used += needed.len() * SPLIT_BYTES;
-        for cell in needed {
+        for &cell in &needed {
             r.split(c.patch, cell);
         }
     }
-    Ok(grids
-        .iter()
-        .zip(&r.splits)
-        .map(|(g, s)| g.map(|g| Quadtree::from_splits(g.w, g.h, |c| s.contains(&c))))
-        .collect())
+    Some(r.splits)
+}
+
+/// Cells that may be split, best first or in any order.
+enum Queue {
+    Best(BinaryHeap<Candidate>),
+    Any(Vec<Candidate>),
+}
+
+impl Queue {
+    fn push(&mut self, c: Candidate) {
+        match self {
+            Queue::Best(h) => h.push(c),
+            Queue::Any(v) => v.push(c),
+        }
+    }
+
+    fn pop(&mut self) -> Option<Candidate> {
+        match self {
+            Queue::Best(h) => h.pop(),
+            Queue::Any(v) => v.pop(),
+        }
+    }
 }
 
 /// The refinement in progress.
@@ -294,7 +345,7 @@ struct Refiner<'a> {
     ranges: Vec<FxHashMap<Cell, std::ops::Range<usize>>>,
     /// Split cells of each patch.
     splits: Vec<FxHashSet<Cell>>,
-    heap: BinaryHeap<Candidate>,
+    queue: Queue,
     /// Room for a bucketing's copy of the points.
     scratch: Vec<Point>,
 }
@@ -313,7 +364,7 @@ impl Refiner<'_> {
         }
         let pts = &self.points[patch][range.clone()];
         if let Some(priority) = self.judge.priority(pts, cell, &grid, self.areas[patch]) {
-            self.heap.push(Candidate {
+            self.queue.push(Candidate {
                 priority,
                 patch,
                 cell,
@@ -330,14 +381,12 @@ impl Refiner<'_> {
         if let Some(range) = self.ranges[patch].remove(&cell) {
             let start = range.start;
             let pts = &mut self.points[patch][range];
-            let keys: Vec<usize> = pts
-                .iter()
-                .map(|p| {
-                    let (x, y) = grid.sub_cell(p, cell, 1);
-                    x + 2 * y
-                })
-                .collect();
-            let starts = bucket(pts, keys.into_iter(), 4, &mut self.scratch);
+            let child = |_: usize, p: &Point| {
+                let (x, y) = grid.sub_cell(p, cell, 1);
+                x + 2 * y
+            };
+            let mut starts = [0; 5];
+            bucket(pts, child, &mut starts, &mut self.scratch);
             for (q, c) in cell.children().into_iter().enumerate() {
                 if starts[q + 1] > starts[q] {
                     self.ranges[patch].insert(c, start + starts[q]..start + starts[q + 1]);
@@ -382,30 +431,33 @@ impl Refiner<'_> {
 
 const MB: f64 = (1 << 20) as f64;
 
-/// Orders `pts` by their `keys` (below `buckets`), keeping the order of equal keys (a
-/// counting sort: the points are many, the keys few), copying through `scratch`; returns
-/// where each key's points start, and their end last.
+/// Orders `pts` by `key` (of each point's index and the point; below `starts.len() - 1`),
+/// keeping the order of equal keys (a counting sort: the points are many, the keys few),
+/// copying through `scratch`; `starts` gets where each key's points start, and their end
+/// last.
 fn bucket<T: Copy>(
     pts: &mut [T],
-    keys: impl Iterator<Item = usize> + Clone,
-    buckets: usize,
+    key: impl Fn(usize, &T) -> usize,
+    starts: &mut [usize],
     scratch: &mut Vec<T>,
-) -> Vec<usize> {
-    let mut starts = vec![0usize; buckets + 1];
-    for k in keys.clone() {
-        starts[k + 1] += 1;
+) {
+    starts.fill(0);
+    for (i, p) in pts.iter().enumerate() {
+        starts[key(i, p) + 1] += 1;
     }
-    for b in 0..buckets {
-        starts[b + 1] += starts[b];
+    for b in 1..starts.len() {
+        starts[b] += starts[b - 1];
     }
-    let mut next = starts.clone();
     scratch.clear();
     scratch.extend_from_slice(pts);
-    for (&p, k) in scratch.iter().zip(keys) {
-        pts[next[k]] = p;
-        next[k] += 1;
+    // each key's next place, kept in its start: afterwards each start holds the key's end
+    for (i, p) in scratch.iter().enumerate() {
+        let k = key(i, p);
+        pts[starts[k]] = *p;
+        starts[k] += 1;
     }
-    starts
+    starts.copy_within(..starts.len() - 1, 1);
+    starts[0] = 0;
 }
 
 /// Root cell (or cell on any level, with `n` cells) holding coordinate `x`.
