@@ -4,7 +4,7 @@
 
 use crate::light_pass::{self, LightPassOptions, pilot_photons};
 use crate::render::{Silent, shoot, shoot_indirect};
-use crate::scene::{DEFAULT_VERTICES, PHOTONS_PER_VERTEX, Scene};
+use crate::scene::{DEFAULT_VERTICES, PHOTONS_PER_VERTEX, Scene, Wavefront};
 use std::time::Instant;
 
 /// Photons of the light-pass probe.
@@ -13,6 +13,9 @@ const PROBE_PHOTONS: u64 = 1 << 15;
 const PROBE_STEP: u32 = 8;
 /// ... at no more samples per pixel than this (scenes without area lights).
 const PROBE_SPP: u32 = 4;
+/// Shortest budget (s) that tries wavefronts where the photon count buys them: their fewest
+/// vertices and the probe that measures them take about 0.5 s on glass_ball.
+const WAVEFRONT_SECONDS: f64 = 1.5;
 /// Share of the time left that the eye pass may take while the light pass runs too.
 const EYE_SHARE: f64 = 0.5;
 
@@ -28,6 +31,9 @@ pub struct Choice {
     pub light_samples: u32,
     /// Light-pass photons per second the probe measured (0 when none was shot).
     pub photons_per_second: f64,
+    /// Random photons only (`--no-wavefront`): where the photon count buys wavefront
+    /// vertices but even their fewest would not fit the light pass's share.
+    pub photons_only: bool,
     /// Eye-pass camera samples per second the probe measured.
     pub samples_per_second: f64,
     /// Seconds the probes took.
@@ -43,6 +49,9 @@ impl Choice {
     /// Gives `scene` the chosen photons, spp and shadow rays per area light.
     pub fn apply(&self, scene: &mut Scene) {
         scene.light.photons = self.photons;
+        if self.photons_only {
+            scene.light.wavefront = Wavefront::Off;
+        }
         scene.settings.spp = self.spp;
         scene.settings.light_samples = self.light_samples;
     }
@@ -62,27 +71,21 @@ pub fn choose(
     start: Instant,
 ) -> crate::error::Result<Choice> {
     let probing = Instant::now();
-    let (mut photons_per_second, mut lighting) = (0.0, None);
+    let (mut photons_per_second, mut lighting, mut fewest_vertices) = (0.0, None, None);
+    // where the photon count buys wavefront vertices, the probe buys their fewest (below
+    // that the cost no longer falls with the count); budgets too short for them and their
+    // probe get random photons
+    let wavefronts = scene.light.wavefront_vertices.is_none()
+        && scene.wavefront_vertices(PROBE_PHOTONS).is_some();
+    let buys = shoot_light && photons.is_none() && wavefronts && seconds >= WAVEFRONT_SECONDS;
     if shoot_light && photons.is_none() {
-        // where the photon count buys wavefront vertices, the probe buys their fewest (below
-        // that the cost no longer falls with the count)
-        let buys = scene.light.wavefront_vertices.is_none()
-            && scene.wavefront_vertices(PROBE_PHOTONS).is_some();
-        let probe = match buys {
-            true => DEFAULT_VERTICES.start() * PHOTONS_PER_VERTEX,
-            false => PROBE_PHOTONS,
+        let (rate, spent, shot) = match buys {
+            true => probe_light(scene, DEFAULT_VERTICES.start() * PHOTONS_PER_VERTEX, false)?,
+            false => probe_light(scene, PROBE_PHOTONS, wavefronts)?,
         };
-        let opts = LightPassOptions {
-            photons: probe,
-            seed: scene.settings.seed,
-            shard: (0, 1),
-        };
-        let t = Instant::now();
-        let (caustic, _) = shoot(scene, &opts, &Silent)?;
-        let indirect = shoot_indirect(scene, &opts, &Silent)?;
-        let spent = t.elapsed().as_secs_f64().max(1e-6);
-        photons_per_second = traced(scene, probe) as f64 / spent;
-        lighting = Some((caustic, indirect));
+        photons_per_second = rate;
+        lighting = Some(shot);
+        fewest_vertices = buys.then_some(spent);
     }
     let settings = scene.settings;
     let (width, height) = (settings.width, settings.height);
@@ -134,26 +137,75 @@ pub fn choose(
     while light_samples > 1 && eye_seconds(spp, light_samples) > eye_time {
         light_samples /= 2;
     }
-    let photons = match photons {
-        Some(p) => p,
-        None if light_shoots => {
-            let light_time = (left - eye_seconds(spp, light_samples)).max(0.0);
-            let traced_per_photon = traced(scene, 1 << 24) as f64 / (1u64 << 24) as f64;
-            let n = light_time * photons_per_second / traced_per_photon;
-            ((n as u64) / light_pass::BATCH * light_pass::BATCH).max(light_pass::BATCH)
+    let light_time = (left - eye_seconds(spp, light_samples)).max(0.0);
+    // where even the fewest wavefront vertices would not fit, random photons
+    let photons_only = shoot_light
+        && photons.is_none()
+        && wavefronts
+        && fewest_vertices.is_none_or(|t| t > light_time);
+    if buys && photons_only {
+        photons_per_second = probe_light(scene, PROBE_PHOTONS, true)?.0;
+    }
+    let batches =
+        |n: f64| ((n as u64) / light_pass::BATCH * light_pass::BATCH).max(light_pass::BATCH);
+    let photons = match (photons, fewest_vertices) {
+        (Some(p), _) => p,
+        (None, Some(t1)) if light_shoots && !photons_only && light_time > 3.0 * t1 => {
+            // the fewest vertices cost mostly what does not grow with them (the pilot's least,
+            // lit texels): a second probe at 4x their photons measures what does
+            let p1 = DEFAULT_VERTICES.start() * PHOTONS_PER_VERTEX;
+            let (_, t2, _) = probe_light(scene, 4 * p1, false)?;
+            let per_photon = ((t2 - t1) / (3 * p1) as f64).max(1e-12);
+            let fixed = t1 - per_photon * p1 as f64;
+            batches((light_time - t2 - fixed) / per_photon).max(p1)
         }
-        None => scene.light.photons,
+        (None, _) if light_shoots => {
+            let traced_per_photon = traced(scene, 1 << 24) as f64 / (1u64 << 24) as f64;
+            batches(light_time * photons_per_second / traced_per_photon)
+        }
+        (None, _) => scene.light.photons,
     };
     Ok(Choice {
         photons,
         spp,
         light_samples,
         photons_per_second,
+        photons_only,
         samples_per_second,
         probe_seconds: probing.elapsed().as_secs_f64(),
         eye_seconds: eye_seconds(spp, light_samples),
         left_seconds: left,
     })
+}
+
+/// A probe's caustic lighting and indirect light.
+type Shot = (
+    crate::lightmap::Lighting,
+    Option<crate::render::IndirectLight>,
+);
+
+/// The light passes (caustic and indirect) of `scene` at `photons` photons (random photons
+/// only where `photons_only`): photons traced per second, seconds taken, and their lighting.
+fn probe_light(
+    scene: &mut Scene,
+    photons: u64,
+    photons_only: bool,
+) -> crate::error::Result<(f64, f64, Shot)> {
+    let opts = LightPassOptions {
+        photons,
+        seed: scene.settings.seed,
+        shard: (0, 1),
+    };
+    let saved = scene.light.wavefront;
+    if photons_only {
+        scene.light.wavefront = Wavefront::Off;
+    }
+    let t = Instant::now();
+    let shot = shoot(scene, &opts, &Silent)
+        .and_then(|(caustic, _)| Ok((caustic, shoot_indirect(scene, &opts, &Silent)?)));
+    let spent = t.elapsed().as_secs_f64().max(1e-6);
+    scene.light.wavefront = saved;
+    Ok((traced(scene, photons) as f64 / spent, spent, shot?))
 }
 
 /// Photons a light pass of `photons` traces: both populations where the scene has indirect

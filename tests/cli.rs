@@ -919,6 +919,10 @@ fn a_time_budget_reports_its_choice_and_the_choice_makes_the_same_image() {
             &light,
             "--quiet",
         ];
+        // a budget too short for wavefronts says so, and the same image needs it said again
+        if chose.contains(" --no-wavefront") {
+            args.push("--no-wavefront");
+        }
         args.extend(common);
         assert!(arvo(&args).status.success());
         assert!(

@@ -141,8 +141,13 @@ fn budget(
     if !args.common.quiet {
         let light = match shoot {
             true => format!(
-                "--photons {} (light pass {:.2}M photons/s), ",
+                "--photons {}{} (light pass {:.2}M photons/s), ",
                 c.photons,
+                if c.photons_only {
+                    " --no-wavefront"
+                } else {
+                    ""
+                },
                 c.photons_per_second / 1e6
             ),
             false => String::new(),
