@@ -344,3 +344,17 @@ fn the_inspect_page_opens_offline_and_shows_every_patch_of_both_parts() {
     assert!(dom.contains("data-errors=\"0\""));
     assert!(dom.contains("id=\"zoom\" class=\"open\"") && dom.contains("caustic patch 1, large"));
 }
+
+#[test]
+fn a_time_budget_run_of_a_sweep_leaves_the_scene_as_it_found_it() {
+    // a short budget falls back to random photons (--no-wavefront) for its own run; the
+    // sweep's next, longer budget must start from the scene's own wavefront setting again
+    let mut s = common::scene(&common::floor_scene(0.05, common::BALL, 2.0));
+    let before = s.light;
+    assert_eq!(before.wavefront, arvo::scene::Wavefront::Auto);
+    let (image, _) = arvo::sweep::Method::TimeBudget
+        .render(&mut s, 250, 1)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(!image.pixels.is_empty());
+    assert_eq!(s.light, before);
+}

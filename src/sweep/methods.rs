@@ -98,12 +98,13 @@ impl Method {
             }
             Method::TimeBudget => {
                 let start = std::time::Instant::now();
-                let settings = scene.settings;
+                // the choice is this budget's own: the next starts from the scene as it was
+                let (settings, light) = (scene.settings, scene.light);
                 let seconds = budget as f64 / 1000.0;
                 let choice = crate::budget::choose(scene, true, (None, None), seconds, start)?;
                 choice.apply(scene);
                 let r = two_pass_of(scene, choice.photons);
-                scene.settings = settings;
+                (scene.settings, scene.light) = (settings, light);
                 r?
             }
             Method::ForwardOnly => {
