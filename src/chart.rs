@@ -58,6 +58,8 @@ fn draw<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(e)?;
@@ -142,4 +144,32 @@ pub fn write(
                 message: e.to_string(),
             })
     })
+}
+
+/// A tick's label: at most 3 significant digits and no float noise (a log axis's tick at
+/// 0.30000000000000004 reads 0.3).
+fn tick(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (2 - v.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.digits$}");
+    match s.contains('.') {
+        true => s.trim_end_matches('0').trim_end_matches('.').to_string(),
+        false => s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn ticks_read_as_written() {
+        let t = super::tick;
+        assert_eq!(t(0.1 + 0.2), "0.3");
+        assert_eq!(t(0.0001), "0.0001");
+        assert_eq!(t(2.5), "2.5");
+        assert_eq!(t(10.0), "10");
+        assert_eq!(t(1234567.0), "1234567");
+        assert_eq!(t(0.000123456), "0.000123");
+    }
 }
