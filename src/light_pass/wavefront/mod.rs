@@ -326,8 +326,14 @@ impl Run<'_> {
     /// between them, further from the midpoint of their landings than `BEND` texels of its
     /// patch where it lands: the map from the emission square to the patch bends there
     /// (toward a focus or a fold), and uniform beams would blur it. Faint branches (under
-    /// `BEND_SHARE` of the vertex's landed flux) do not count.
+    /// `BEND_SHARE` of the vertex's landed flux) do not count. Never in an adaptive
+    /// lightmap's pilot: its beams tell the trees where light lands and how much, and bends
+    /// only sharpen the run's own beams (on glass_ball, judging them in the pilot too took a
+    /// fifth of the light pass and changed caustic relMSE by under 2 %).
     fn bends(&self, a: &Vertex, b: &Vertex, m: &Vertex) -> bool {
+        if let Sink::Pilot = self.sink {
+            return false;
+        }
         let landed: f64 = m.landings.iter().map(|l| l.flux.max_element()).sum();
         m.landings.iter().any(|l| {
             let (Some(x), Some(y)) = (a.find(l.sig), b.find(l.sig)) else {
