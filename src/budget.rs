@@ -31,8 +31,9 @@ pub struct Choice {
     pub light_samples: u32,
     /// Light-pass photons per second the probe measured (0 when none was shot).
     pub photons_per_second: f64,
-    /// Random photons only (`--no-wavefront`): where the photon count buys wavefront
-    /// vertices but even their fewest would not fit the light pass's share.
+    /// Random photons only (`--no-wavefront`): where the scene leaves wavefronts to the
+    /// default and the photon count buys their vertices, but even their fewest would not fit
+    /// the light pass's share.
     pub photons_only: bool,
     /// Eye-pass camera samples per second the probe measured.
     pub samples_per_second: f64,
@@ -73,15 +74,18 @@ pub fn choose(
     let probing = Instant::now();
     let (mut photons_per_second, mut lighting, mut fewest_vertices) = (0.0, None, None);
     // where the photon count buys wavefront vertices, the probe buys their fewest (below
-    // that the cost no longer falls with the count); budgets too short for them and their
-    // probe get random photons
-    let wavefronts = scene.light.wavefront_vertices.is_none()
+    // that the cost no longer falls with the count); where the scene leaves wavefronts to
+    // the default, budgets too short for them and their probe get random photons
+    let chosen = shoot_light && photons.is_none();
+    let vertices = chosen
+        && scene.light.wavefront_vertices.is_none()
         && scene.wavefront_vertices(PROBE_PHOTONS).is_some();
-    let buys = shoot_light && photons.is_none() && wavefronts && seconds >= WAVEFRONT_SECONDS;
-    if shoot_light && photons.is_none() {
+    let may_drop = vertices && scene.light.wavefront == Wavefront::Auto;
+    let buys = vertices && (seconds >= WAVEFRONT_SECONDS || !may_drop);
+    if chosen {
         let (rate, spent, shot) = match buys {
             true => probe_light(scene, DEFAULT_VERTICES.start() * PHOTONS_PER_VERTEX, false)?,
-            false => probe_light(scene, PROBE_PHOTONS, wavefronts)?,
+            false => probe_light(scene, PROBE_PHOTONS, may_drop)?,
         };
         photons_per_second = rate;
         lighting = Some(shot);
@@ -139,10 +143,7 @@ pub fn choose(
     }
     let light_time = (left - eye_seconds(spp, light_samples)).max(0.0);
     // where even the fewest wavefront vertices would not fit, random photons
-    let photons_only = shoot_light
-        && photons.is_none()
-        && wavefronts
-        && fewest_vertices.is_none_or(|t| t > light_time);
+    let photons_only = may_drop && fewest_vertices.is_none_or(|t| t > light_time);
     if buys && photons_only {
         photons_per_second = probe_light(scene, PROBE_PHOTONS, true)?.0;
     }

@@ -358,3 +358,20 @@ fn a_time_budget_run_of_a_sweep_leaves_the_scene_as_it_found_it() {
     assert!(!image.pixels.is_empty());
     assert_eq!(s.light, before);
 }
+
+#[test]
+fn a_short_time_budget_drops_default_wavefronts_but_not_asked_for_ones() {
+    let text = common::floor_scene(0.05, common::BALL, 2.0);
+    let choose = |s: &mut arvo::scene::Scene| {
+        arvo::budget::choose(s, true, (None, None), 0.25, std::time::Instant::now())
+            .unwrap_or_else(|e| panic!("{e}"))
+    };
+    let mut auto = common::scene(&text);
+    assert!(
+        choose(&mut auto).photons_only,
+        "the default gives way to photons"
+    );
+    let mut asked = common::scene(&text);
+    asked.light.wavefront = arvo::scene::Wavefront::On;
+    assert!(!choose(&mut asked).photons_only, "--wavefront is kept");
+}
