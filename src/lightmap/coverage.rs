@@ -164,47 +164,33 @@ pub fn cover(
 }
 
 /// The texels of a `w` x `h` grid (from `first` on) that `poly` (within the patch) covers,
-/// with their areas: row by row, then column by column, each cut off what is left (the last
-/// takes the rest).
+/// with their areas: row by row, then column by column.
 fn cover_grid((w, h): (u32, u32), first: usize, poly: &Polygon, out: &mut Vec<(usize, f64)>) {
+    strips::<1>(poly, h, |y, row| {
+        strips::<0>(row, w, |x, piece| {
+            out.push((first + (y * w + x) as usize, piece.area()))
+        })
+    });
+}
+
+/// Cuts `poly` at the lines `AXIS = i / n` between its bounds, handing each of the `n`
+/// strips it meets (their index and piece) to `each`: each cut takes its piece off what is
+/// left, and the last strip takes the rest.
+fn strips<const AXIS: usize>(poly: &Polygon, n: u32, mut each: impl FnMut(u32, &Polygon)) {
     let b = poly.bounds();
-    let index = |x: f64, n: u32| ((x * n as f64).floor().max(0.0) as u32).min(n - 1);
-    let (y0, y1) = (index(b[1], h), index(b[3], h));
-    let (mut rest, mut row, mut above) = (*poly, EMPTY, EMPTY);
-    let (mut piece, mut right) = (EMPTY, EMPTY);
-    for y in y0..=y1 {
-        if y == y1 {
-            row = rest;
+    let index = |x: f64| ((x * n as f64).floor().max(0.0) as u32).min(n - 1);
+    let (i0, i1) = (index(b[AXIS]), index(b[AXIS + 2]));
+    let (mut rest, mut piece, mut beyond) = (*poly, EMPTY, EMPTY);
+    for i in i0..=i1 {
+        if i == i1 {
+            piece = rest;
         } else {
-            rest.split::<1>(
-                rest.bounds(),
-                (y + 1) as f64 / h as f64,
-                &mut row,
-                &mut above,
-            );
-            rest = above;
+            let at = (i + 1) as f64 / n as f64;
+            rest.split::<AXIS>(rest.bounds(), at, &mut piece, &mut beyond);
+            rest = beyond;
         }
-        if row.n == 0 {
-            continue;
-        }
-        let rb = row.bounds();
-        let (x0, x1) = (index(rb[0], w), index(rb[2], w));
-        let mut left = row;
-        for x in x0..=x1 {
-            if x == x1 {
-                piece = left;
-            } else {
-                left.split::<0>(
-                    left.bounds(),
-                    (x + 1) as f64 / w as f64,
-                    &mut piece,
-                    &mut right,
-                );
-                left = right;
-            }
-            if piece.n > 0 {
-                out.push((first + (y * w + x) as usize, piece.area()));
-            }
+        if piece.n > 0 {
+            each(i, &piece);
         }
     }
 }
