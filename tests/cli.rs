@@ -43,6 +43,39 @@ fn same_scene_and_seed_give_a_bit_identical_exr_on_any_thread_count() {
 }
 
 #[test]
+fn same_scene_and_seed_give_byte_identical_lightmaps_on_any_thread_count() {
+    // the lightmap's blocks are compressed in parallel and must still land in one order
+    let dir = temp_dir("threads_light");
+    let scene = scenes().join("glass_ball.toml");
+    let files: Vec<Vec<u8>> = ["1", "3"]
+        .iter()
+        .map(|threads| {
+            let out = dir.join(format!("t{threads}.exr"));
+            let o = arvo(&[
+                "light",
+                scene.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--threads",
+                threads,
+                "--photons",
+                "200000",
+                "--fixed-texels",
+                "--no-indirect",
+                "--quiet",
+            ]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            std::fs::read(&out).unwrap()
+        })
+        .collect();
+    assert!(files[0].len() > 100_000, "{} bytes", files[0].len());
+    assert!(
+        files[1] == files[0],
+        "the lightmaps of 1 and 3 threads differ"
+    );
+}
+
+#[test]
 fn renders_png_and_exr_from_a_scene_file() {
     let dir = temp_dir("formats");
     for ext in ["png", "exr"] {

@@ -196,15 +196,13 @@ pub fn write_patches(
         .other
         .insert(Text::from(records::FILE_RECORD), text(&record));
     let image = Image::from_layers(attrs, layers);
+    // ZIP blocks in increasing line order: exr's parallel compressor writes them sorted, so
+    // the bytes are those of a sequential write
     crate::image_io::write_atomically(path, |tmp| {
-        image
-            .write()
-            .non_parallel()
-            .to_file(tmp)
-            .map_err(|e| Error::Encode {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })
+        image.write().to_file(tmp).map_err(|e| Error::Encode {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
     })
 }
 
