@@ -34,11 +34,23 @@ impl Texels {
         }
     }
 
-    /// Adds one photon's quanta to texel `t`.
+    /// Adds `count` photons' quanta `n` to texel `t`.
     #[inline]
-    fn add(&self, t: usize, n: [u64; 3]) {
+    fn add(&self, t: usize, count: u32, n: [u64; 3]) {
         self.deposit(t, n);
-        self.counts[t].fetch_add(1, Ordering::Relaxed);
+        self.counts[t].fetch_add(count, Ordering::Relaxed);
+    }
+
+    /// Asks the CPU to fetch texel `t`'s sums into its cache.
+    #[inline]
+    fn prefetch(&self, t: usize) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: prefetching is a hint; it reads nothing and faults on no address
+        unsafe {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            _mm_prefetch::<_MM_HINT_T0>(self.quanta.as_ptr().wrapping_add(3 * t).cast());
+            _mm_prefetch::<_MM_HINT_T0>(self.counts.as_ptr().wrapping_add(t).cast());
+        }
     }
 
     /// Adds quanta that no photon carried (a wavefront's) to texel `t`.
@@ -72,6 +84,51 @@ impl Texels {
             *c = a.load(Ordering::Relaxed);
         }
         lightmap
+    }
+}
+
+/// Landings a `Gather` holds back (a power of two).
+const GATHER_DEPTH: usize = 32;
+
+/// One batch's landings on their way to the shared `Texels`: each texel's cache lines are
+/// fetched when its landing arrives and added to `GATHER_DEPTH` landings later, so the
+/// photon loop does not wait on memory at each atomic add. Integer sums: the order of the
+/// adds does not change them.
+struct Gather<'a> {
+    texels: &'a Texels,
+    pending: [(usize, [u64; 3]); GATHER_DEPTH],
+    /// Landings received.
+    received: usize,
+}
+
+impl<'a> Gather<'a> {
+    /// Nothing pending in front of `texels`.
+    fn new(texels: &'a Texels) -> Self {
+        Gather {
+            texels,
+            pending: [(0, [0; 3]); GATHER_DEPTH],
+            received: 0,
+        }
+    }
+
+    /// Adds one photon's quanta `n` to texel `t` (once `GATHER_DEPTH` more have arrived).
+    #[inline]
+    fn add(&mut self, t: usize, n: [u64; 3]) {
+        self.texels.prefetch(t);
+        let slot = &mut self.pending[self.received % GATHER_DEPTH];
+        if self.received >= GATHER_DEPTH {
+            self.texels.add(slot.0, 1, slot.1);
+        }
+        *slot = (t, n);
+        self.received += 1;
+    }
+}
+
+impl Drop for Gather<'_> {
+    fn drop(&mut self) {
+        for &(t, n) in &self.pending[..self.received.min(GATHER_DEPTH)] {
+            self.texels.add(t, 1, n);
+        }
     }
 }
 
@@ -121,9 +178,11 @@ impl PhotonTracer<'_> {
             .into_par_iter()
             .map(|b| {
                 let mut ledger = Ledger::default();
+                let mut gather = Gather::new(texels);
                 self.batch(opts, b, b, &mut ledger, &mut |l| {
-                    texels.add(self.layout.texel(l.patch, l.local, l.u, l.v), l.quanta)
+                    gather.add(self.layout.texel(l.patch, l.local, l.u, l.v), l.quanta)
                 });
+                drop(gather);
                 batch_done();
                 ledger
             })
