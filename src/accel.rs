@@ -167,6 +167,8 @@ struct Level {
     shapes: Vec<Shape>,
     info: Vec<PrimInfo>,
     bounded: usize,
+    /// At most `FEW` bounded shapes and no distance field among them: tested one by one.
+    few: bool,
 }
 
 impl Level {
@@ -195,11 +197,13 @@ impl Level {
         let mut shapes: Vec<Shape> = order.iter().map(|&i| bounded[i].0).collect();
         let mut info: Vec<PrimInfo> = order.iter().map(|&i| bounded[i].1).collect();
         let n_bounded = shapes.len();
+        let few = n_bounded <= FEW && !shapes.iter().any(|s| matches!(s, Shape::Sdf(_)));
         shapes.extend(unbounded.iter().map(|p| p.0));
         info.extend(unbounded.iter().map(|p| p.1));
         Level {
             bvh,
             shapes,
+            few,
             info,
             bounded: n_bounded,
         }
@@ -211,7 +215,21 @@ impl Level {
         let ray = &positive_zeros(ray);
         let shear = RayShear::new(ray);
         let mut best = (ray.tmax, u32::MAX);
-        if let Some(bvh) = &self.bvh {
+        if self.few {
+            // the BVH's own test on every shape: the same ray, the same nearer-than rule
+            let mut back = stepped_back(ray);
+            let mut found = None;
+            for (slot, shape) in self.shapes[..self.bounded].iter().enumerate() {
+                let t = shape.intersect(&back, &shear);
+                if t < back.tmax {
+                    back.tmax = t;
+                    found = Some(slot as u32);
+                }
+            }
+            if let Some(slot) = found {
+                best = (back.tmax - STEP_BACK, slot);
+            }
+        } else if let Some(bvh) = &self.bvh {
             let back = stepped_back(ray);
             let mut hit = RayHit::none();
             if bvh.ray_traverse(back, &mut hit, |r, slot| {
@@ -241,12 +259,23 @@ impl Level {
         {
             return true;
         }
+        if self.few {
+            let back = stepped_back(ray);
+            return self.shapes[..self.bounded]
+                .iter()
+                .any(|s| s.intersect(&back, &shear) < back.tmax);
+        }
         self.bvh.as_ref().is_some_and(|bvh| {
             let back = stepped_back(ray);
             !bvh.ray_traverse_miss(back, |r, slot| self.shapes[slot].intersect(r, &shear))
         })
     }
 }
+
+/// Bounded shapes a level tests one by one rather than through its BVH: for so few, the
+/// tree's node tests cost more than the shapes' own. Not distance fields: their march
+/// depends on how near a hit the ray already has, so the order of the tests would show.
+const FEW: usize = 4;
 
 /// How far (in units of the ray's unit direction) BVH rays start behind their origin. obvhs
 /// skips a node whose exit lies nearer than 1e-4 along the ray (its traversal's `EPSILON`), so a
