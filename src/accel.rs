@@ -123,6 +123,8 @@ pub struct Hit {
     pub mover: u32,
     /// Shutter fraction of the ray.
     pub time: f32,
+    /// Barycentrics (b1, b2) of a triangle hit (0 for other shapes).
+    pub bary: [f32; 2],
 }
 
 /// Geometry at a hit point.
@@ -209,18 +211,19 @@ impl Level {
         }
     }
 
-    /// Nearest (t, slot) in `(ray.tmin, ray.tmax)`.
+    /// Nearest (t, slot, barycentrics where it is a triangle) in `(ray.tmin, ray.tmax)`.
     #[inline]
-    fn intersect(&self, ray: &Ray) -> Option<(f32, u32)> {
+    fn intersect(&self, ray: &Ray) -> Option<(f32, u32, [f32; 2])> {
         let ray = &positive_zeros(ray);
         let shear = RayShear::new(ray);
         let mut best = (ray.tmax, u32::MAX);
+        let mut bary = [0.0; 2];
         if self.few {
             // the BVH's own test on every shape: the same ray, the same nearer-than rule
             let mut back = stepped_back(ray);
             let mut found = None;
             for (slot, shape) in self.shapes[..self.bounded].iter().enumerate() {
-                let t = shape.intersect(&back, &shear);
+                let t = nearer(shape, &back, &shear, &mut bary);
                 if t < back.tmax {
                     back.tmax = t;
                     found = Some(slot as u32);
@@ -233,7 +236,7 @@ impl Level {
             let back = stepped_back(ray);
             let mut hit = RayHit::none();
             if bvh.ray_traverse(back, &mut hit, |r, slot| {
-                self.shapes[slot].intersect(r, &shear)
+                nearer(&self.shapes[slot], r, &shear, &mut bary)
             }) {
                 best = (hit.t - STEP_BACK, hit.primitive_id);
             }
@@ -246,7 +249,7 @@ impl Level {
                 best = (t, slot as u32);
             }
         }
-        (best.1 != u32::MAX).then_some(best)
+        (best.1 != u32::MAX).then_some((best.0, best.1, bary))
     }
 
     #[inline]
@@ -269,6 +272,23 @@ impl Level {
             let back = stepped_back(ray);
             !bvh.ray_traverse_miss(back, |r, slot| self.shapes[slot].intersect(r, &shear))
         })
+    }
+}
+
+/// `shape`'s hit distance along `ray` (infinite where it misses); where it is a triangle hit
+/// nearer than `ray.tmax`, the hit's barycentrics go to `bary`.
+#[inline]
+fn nearer(shape: &Shape, ray: &Ray, shear: &RayShear, bary: &mut [f32; 2]) -> f32 {
+    match shape {
+        Shape::Triangle(tri) => tri
+            .intersect(ray, shear)
+            .map_or(f32::INFINITY, |(t, b1, b2)| {
+                if t < ray.tmax {
+                    *bary = [b1, b2];
+                }
+                t
+            }),
+        s => s.intersect(ray, shear),
     }
 }
 
@@ -418,11 +438,12 @@ impl Accel {
     /// The nearest hit in `(ray.tmin, ray.tmax)` at shutter fraction `time`.
     #[inline]
     pub fn intersect(&self, ray: &Ray, time: f32) -> Option<Hit> {
-        let mut best = self.fixed.intersect(ray).map(|(t, slot)| Hit {
+        let mut best = self.fixed.intersect(ray).map(|(t, slot, bary)| Hit {
             t,
             slot,
             mover: STATIC,
             time,
+            bary,
         });
         for (i, m) in self.movers.iter().enumerate() {
             let mut r = *ray;
@@ -430,12 +451,13 @@ impl Accel {
             if !m.swept.intersect_ray(&r).is_finite() {
                 continue;
             }
-            if let Some((t, slot)) = m.level.intersect(&to_local(&r, &m.motion.at(time))) {
+            if let Some((t, slot, bary)) = m.level.intersect(&to_local(&r, &m.motion.at(time))) {
                 best = Some(Hit {
                     t,
                     slot,
                     mover: i as u32,
                     time,
+                    bary,
                 });
             }
         }
@@ -533,7 +555,7 @@ impl Accel {
         let info = level.info[hit.slot as usize];
         let along = ray.origin + ray.direction * hit.t;
         let (p, ng, ns) = match shape {
-            Shape::Triangle(tri) => self.triangle_surface(tri, ray, along, &info),
+            Shape::Triangle(tri) => self.triangle_surface(tri, hit.bary, along, &info),
             Shape::Sphere(s) => {
                 let p = s.center + (along - s.center).normalize() * s.radius;
                 (p, shape.normal(p), shape.normal(p))
@@ -554,14 +576,10 @@ impl Accel {
     fn triangle_surface(
         &self,
         tri: &Triangle,
-        ray: &Ray,
+        [b1, b2]: [f32; 2],
         along: Vec3A,
         info: &PrimInfo,
     ) -> (Vec3A, Vec3A, Vec3A) {
-        let open = Ray::new(ray.origin, ray.direction, ray.tmin, f32::INFINITY);
-        let (b1, b2) = tri
-            .intersect(&open, &RayShear::new(&open))
-            .map_or((1.0 / 3.0, 1.0 / 3.0), |h| (h.1, h.2));
         let b0 = 1.0 - b1 - b2;
         let p = if b0 >= 0.0 {
             b0 * tri.v0 + b1 * tri.v1 + b2 * tri.v2
