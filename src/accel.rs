@@ -558,9 +558,13 @@ impl Accel {
             Shape::Triangle(tri) => self.triangle_surface(tri, hit.bary, along, &info),
             Shape::Sphere(s) => {
                 let p = s.center + (along - s.center).normalize() * s.radius;
-                (p, shape.normal(p), shape.normal(p))
+                let n = shape.normal(p);
+                (p, n, n)
             }
-            _ => (along, shape.normal(along), shape.normal(along)),
+            _ => {
+                let n = shape.normal(along);
+                (along, n, n)
+            }
         };
         SurfaceHit {
             p,

@@ -11,22 +11,38 @@ use rand::{RngExt, rngs::SmallRng};
 use std::f64::consts::PI;
 
 impl Light {
+    /// A point or spot light's cones toward `targets` (the same for all its photons).
+    pub fn cones(&self, targets: &[Sphere]) -> Option<Cones> {
+        match *self {
+            Light::Point { position, .. } | Light::Spot { position, .. } => {
+                Some(Cones::new(position, targets))
+            }
+            _ => None,
+        }
+    }
+
     /// A photon aimed at `targets` (directional: from upstream of `world`): its ray and flux
     /// estimate (W per channel), exact for the directions or area it was drawn from (a
     /// one-sample mixture over overlapping cones or discs). None when it carries nothing.
+    /// `cones`: a point or spot light's `Light::cones` toward `targets`, worked out once.
     pub fn aimed_photon(
         &self,
         targets: &[Sphere],
+        cones: Option<&Cones>,
         world: &Sphere,
         rng: &mut SmallRng,
     ) -> Option<(Ray, [f64; 3])> {
+        let from = |position: Vec3A, rng: &mut SmallRng| match cones {
+            Some(c) => sample_among(|| c.0.iter().copied(), rng),
+            None => sample_cones(position, targets, rng),
+        };
         let scale = |v: Vec3A, k: f64| [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k];
         match *self {
             Light::Point {
                 position,
                 intensity,
             } => {
-                let (dir, k) = sample_cones(position, targets, rng)?;
+                let (dir, k) = from(position, rng)?;
                 Some((
                     Ray::new(position, dir, 0.0, f32::INFINITY),
                     scale(intensity, k),
@@ -39,7 +55,7 @@ impl Light {
                 cutoff,
                 beam,
             } => {
-                let (dir, k) = sample_cones(position, targets, rng)?;
+                let (dir, k) = from(position, rng)?;
                 let f = Light::spot_falloff(axis, cutoff, beam, dir) as f64;
                 (f > 0.0).then(|| {
                     (
@@ -297,15 +313,35 @@ fn cone(x: Vec3A, s: &Sphere) -> (Vec3A, f64) {
     (v / d2.sqrt() as f32, one_minus_cos)
 }
 
+/// The cones from a point toward each target: axis and `1 - cos` of the half-angle. A point
+/// or spot light's are the same for every photon, so the light pass works them out once.
+#[derive(Clone, Debug)]
+pub struct Cones(Vec<(Vec3A, f64)>);
+
+impl Cones {
+    /// The cones from `x` toward `targets`.
+    pub fn new(x: Vec3A, targets: &[Sphere]) -> Self {
+        Cones(targets.iter().map(|t| cone(x, t)).collect())
+    }
+}
+
 /// A direction from `x` uniform in the union of the cones toward `targets`, with its weight
 /// 1 / pdf (total solid angle over the number of cones that contain it). None if there is none.
 fn sample_cones(x: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
-    let total: f64 = targets.iter().map(|t| cone(x, t).1).sum();
+    sample_among(|| targets.iter().map(|t| cone(x, t)), rng)
+}
+
+/// `sample_cones` over the cones `cones` lists.
+fn sample_among<I: Iterator<Item = (Vec3A, f64)>>(
+    cones: impl Fn() -> I,
+    rng: &mut SmallRng,
+) -> Option<(Vec3A, f64)> {
+    let total: f64 = cones().map(|c| c.1).sum();
     if total <= 0.0 {
         return None;
     }
     let mut pick = rng.random::<f64>() * total;
-    let (axis, omc) = targets.iter().map(|t| cone(x, t)).find(|c| {
+    let (axis, omc) = cones().find(|c| {
         pick -= c.1;
         pick < 0.0
     })?;
@@ -322,19 +358,20 @@ fn sample_cones(x: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec
         ),
     )
     .normalize();
-    let m = cones_covering(x, targets, dir);
+    let m = covering(cones(), dir);
     Some((dir, 2.0 * PI * total / m as f64))
 }
 
 /// How many of the cones from `x` toward `targets` contain the unit direction `dir` (at
 /// least 1: the one it was drawn from).
 fn cones_covering(x: Vec3A, targets: &[Sphere], dir: Vec3A) -> usize {
-    targets
-        .iter()
-        .filter(|t| {
-            let (a, omc) = cone(x, t);
-            1.0 - a.dot(dir) as f64 <= omc * (1.0 + 1e-6) + 1e-12
-        })
+    covering(targets.iter().map(|t| cone(x, t)), dir)
+}
+
+/// How many of `cones` contain the unit direction `dir` (at least 1).
+fn covering(cones: impl Iterator<Item = (Vec3A, f64)>, dir: Vec3A) -> usize {
+    cones
+        .filter(|(a, omc)| 1.0 - a.dot(dir) as f64 <= omc * (1.0 + 1e-6) + 1e-12)
         .count()
         .max(1)
 }

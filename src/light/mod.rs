@@ -7,7 +7,7 @@ mod aimed;
 mod emission;
 mod incident;
 
-pub use aimed::{WavefrontPoint, specular_targets};
+pub use aimed::{Cones, WavefrontPoint, specular_targets};
 
 use crate::geometry::{Quad, Sphere};
 use glam::Vec3A;

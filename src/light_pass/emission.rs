@@ -4,6 +4,7 @@
 
 use super::QUANTA_PER_REFERENCE;
 use crate::geometry::Sphere;
+use crate::light::Cones;
 use crate::scene::{Light, Scene};
 use glam::Vec3A;
 use obvhs::ray::Ray;
@@ -13,6 +14,8 @@ use rand::{RngExt, rngs::SmallRng};
 pub(super) struct Emission<'a> {
     lights: &'a [Light],
     targets: Vec<Sphere>,
+    /// Each point or spot light's cones toward the targets.
+    cones: Vec<Option<Cones>>,
     /// Cumulative selection probabilities of the lights.
     cdf: Vec<f64>,
     /// Watts per quantum, per channel.
@@ -66,6 +69,7 @@ impl<'a> Emission<'a> {
         });
         Emission {
             lights: &scene.lights,
+            cones: scene.lights.iter().map(|l| l.cones(&targets)).collect(),
             targets,
             cdf: cdf.collect(),
             quantum: total.map(|t| {
@@ -102,7 +106,8 @@ impl<'a> Emission<'a> {
         if prob <= 0.0 {
             return None;
         }
-        let (ray, flux) = self.lights[l].aimed_photon(&self.targets, &self.world, rng)?;
+        let (ray, flux) =
+            self.lights[l].aimed_photon(&self.targets, self.cones[l].as_ref(), &self.world, rng)?;
         let (lambda, w) = crate::spectrum::sample(self.spectral, rng.random());
         let quanta: [u64; 3] = std::array::from_fn(|c| {
             super::ledger::quanta((flux[c] * w[c] as f64 / prob / self.quantum[c]).min(1e18))
