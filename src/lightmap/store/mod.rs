@@ -121,73 +121,84 @@ pub fn write_patches(
         ));
     }
     let e = lightmap.irradiance(areas);
-    let mut checksum = records::Checksum::new();
     let file_record = records::file_record(lightmap, texel_size);
-    checksum.add(file_record.as_bytes());
-    let layers: Vec<Layer<AnyChannels<FlatSamples>>> = patches
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let (w, h) = (p.width, p.height);
-            let range = p.first..p.first + p.texels();
-            let record = records::patch_record(i, p);
-            checksum.add_patch(
-                &record,
-                &lightmap.quanta[range.clone()],
-                &lightmap.counts[range.clone()],
-                &areas[range.clone()],
-                &e[range.clone()],
-            );
-            let mut attrs = LayerAttributes::named(format!("patch_{i:05}").as_str());
-            attrs
-                .other
-                .insert(Text::from(records::PATCH_RECORD), text(&record));
-            // adaptive texels fill their near-square image row by row, the rest zero
-            let pad = w * h - p.texels();
-            let f32s = |f: &dyn Fn(usize) -> f32| {
-                FlatSamples::F32(
-                    range
-                        .clone()
-                        .map(f)
-                        .chain(std::iter::repeat_n(0.0, pad))
-                        .collect(),
-                )
-            };
-            let u32s = |f: &dyn Fn(usize) -> u32| {
-                FlatSamples::U32(
-                    range
-                        .clone()
-                        .map(f)
-                        .chain(std::iter::repeat_n(0, pad))
-                        .collect(),
-                )
-            };
-            let mut channels = vec![
-                AnyChannel::new("R", f32s(&|t| e[t].x)),
-                AnyChannel::new("G", f32s(&|t| e[t].y)),
-                AnyChannel::new("B", f32s(&|t| e[t].z)),
-                AnyChannel::new("area", f32s(&|t| areas[t])),
-                AnyChannel::new("count", u32s(&|t| lightmap.counts[t])),
-            ];
-            for (c, name) in ["R", "G", "B"].iter().enumerate() {
-                let q = &lightmap.quanta;
-                channels.push(AnyChannel::new(
-                    format!("quanta.{name}.hi").as_str(),
-                    u32s(&|t| (q[t][c] >> 32) as u32),
-                ));
-                channels.push(AnyChannel::new(
-                    format!("quanta.{name}.lo").as_str(),
-                    u32s(&|t| q[t][c] as u32),
-                ));
-            }
-            Layer::new(
-                (w, h),
-                attrs,
-                Encoding::SMALL_LOSSLESS,
-                AnyChannels::sort(SmallVec::from_vec(channels)),
-            )
-        })
+    let records: Vec<String> = (patches.iter().enumerate())
+        .map(|(i, p)| records::patch_record(i, p))
         .collect();
+    let range = |p: &PatchMeta| p.first..p.first + p.texels();
+    // the checksum (serial, byte by byte) on one thread while the layers are laid out
+    let sum = || {
+        let mut checksum = records::Checksum::new();
+        checksum.add(file_record.as_bytes());
+        for (p, record) in patches.iter().zip(&records) {
+            let r = range(p);
+            checksum.add_patch(
+                record,
+                &lightmap.quanta[r.clone()],
+                &lightmap.counts[r.clone()],
+                &areas[r.clone()],
+                &e[r],
+            );
+        }
+        checksum
+    };
+    let lay_out = || -> Vec<Layer<AnyChannels<FlatSamples>>> {
+        (patches.iter().zip(&records).enumerate())
+            .map(|(i, (p, record))| {
+                let (w, h) = (p.width, p.height);
+                let range = range(p);
+                let mut attrs = LayerAttributes::named(format!("patch_{i:05}").as_str());
+                attrs
+                    .other
+                    .insert(Text::from(records::PATCH_RECORD), text(&record));
+                // adaptive texels fill their near-square image row by row, the rest zero
+                let pad = w * h - p.texels();
+                let f32s = |f: &dyn Fn(usize) -> f32| {
+                    FlatSamples::F32(
+                        range
+                            .clone()
+                            .map(f)
+                            .chain(std::iter::repeat_n(0.0, pad))
+                            .collect(),
+                    )
+                };
+                let u32s = |f: &dyn Fn(usize) -> u32| {
+                    FlatSamples::U32(
+                        range
+                            .clone()
+                            .map(f)
+                            .chain(std::iter::repeat_n(0, pad))
+                            .collect(),
+                    )
+                };
+                let mut channels = vec![
+                    AnyChannel::new("R", f32s(&|t| e[t].x)),
+                    AnyChannel::new("G", f32s(&|t| e[t].y)),
+                    AnyChannel::new("B", f32s(&|t| e[t].z)),
+                    AnyChannel::new("area", f32s(&|t| areas[t])),
+                    AnyChannel::new("count", u32s(&|t| lightmap.counts[t])),
+                ];
+                for (c, name) in ["R", "G", "B"].iter().enumerate() {
+                    let q = &lightmap.quanta;
+                    channels.push(AnyChannel::new(
+                        format!("quanta.{name}.hi").as_str(),
+                        u32s(&|t| (q[t][c] >> 32) as u32),
+                    ));
+                    channels.push(AnyChannel::new(
+                        format!("quanta.{name}.lo").as_str(),
+                        u32s(&|t| q[t][c] as u32),
+                    ));
+                }
+                Layer::new(
+                    (w, h),
+                    attrs,
+                    Encoding::SMALL_LOSSLESS,
+                    AnyChannels::sort(SmallVec::from_vec(channels)),
+                )
+            })
+            .collect()
+    };
+    let (checksum, layers) = rayon::join(sum, lay_out);
     let max_w = layers.iter().map(|l| l.size.width()).max().unwrap_or(1);
     let max_h = layers.iter().map(|l| l.size.height()).max().unwrap_or(1);
     let mut attrs = ImageAttributes::new(IntegerBounds::from_dimensions((max_w, max_h)));
