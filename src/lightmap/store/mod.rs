@@ -150,7 +150,7 @@ pub fn write_patches(
                 let mut attrs = LayerAttributes::named(format!("patch_{i:05}").as_str());
                 attrs
                     .other
-                    .insert(Text::from(records::PATCH_RECORD), text(&record));
+                    .insert(Text::from(records::PATCH_RECORD), text(record));
                 // adaptive texels fill their near-square image row by row, the rest zero
                 let pad = w * h - p.texels();
                 let f32s = |f: &dyn Fn(usize) -> f32| {
