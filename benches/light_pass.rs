@@ -4,8 +4,8 @@
 //! on 1 and 2 threads; medians of 5 runs. Beside `throughput`'s incoherent rays/s on the same
 //! scene it tells what a photon costs beyond its rays.
 //!
-//! `cargo bench --bench light_pass [-- SCENE.toml ...]` (default: glass_ball, ring and
-//! glass_knot).
+//! `cargo bench --bench light_pass [-- SCENE.toml ... | knot_1m]` (default: glass_ball, ring,
+//! glass_knot and the 1M-triangle knot).
 
 use arvo::light_pass::{LightPassOptions, run};
 use arvo::lightmap::adaptive::Adaptive;
@@ -66,7 +66,7 @@ fn median_seconds(scene: &Scene, photons: u64, threads: usize) -> (f64, u64) {
 }
 
 fn main() {
-    let scenes = common::scenes(&["glass_ball", "ring", "glass_knot"]);
+    let scenes = common::scenes(&["glass_ball", "ring", "glass_knot", common::KNOT_1M]);
     println!("scene, mode, threads, seconds (median of {RUNS}), rate");
     for path in scenes {
         let mut scene = arvo::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));

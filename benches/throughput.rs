@@ -2,7 +2,8 @@
 //! rays from the primary hits to the first light, and incoherent closest-hit rays (random
 //! directions from the primary hits), on 1 and 2 threads. Prints Mrays/s, median of 5 runs.
 //!
-//! `cargo bench --bench throughput [-- SCENE.toml ...]` (default: glass_knot and glass_ball).
+//! `cargo bench --bench throughput [-- SCENE.toml ... | knot_1m]` (default: glass_ball, ring,
+//! glass_knot and the 1M-triangle knot).
 
 use arvo::sampling::{stream, to_frame};
 use arvo::scene::{Light, Scene};
@@ -91,7 +92,7 @@ fn median_mrays(rays: &[Ray], threads: usize, trace: impl Fn(&Ray) -> bool + Syn
 }
 
 fn main() {
-    let scenes = common::scenes(&["glass_knot", "glass_ball"]);
+    let scenes = common::scenes(&["glass_ball", "ring", "glass_knot", common::KNOT_1M]);
     println!("scene, rays, threads, Mrays/s (median of {RUNS}), hit fraction");
     for path in scenes {
         let t = Instant::now();
