@@ -197,20 +197,20 @@ impl Quadtree {
     /// The node holding (u, v) on level `max_depth`, or the leaf above it, and its level.
     #[inline]
     fn descend_to(&self, u: f32, v: f32, max_depth: u32) -> (usize, u32) {
+        // the root cell, and the first 32 binary digits of the position within it (exact:
+        // f - c is, and so is its product with 2^32), one digit per level down (a fraction of
+        // 1 at the far edge: all ones); trees are at most MAX_DEPTH < 32 levels deep
         let root = |x: f32, n: u32| {
             let f = (x * n as f32).clamp(0.0, n as f32);
             let c = (f as u32).min(n - 1);
-            (c, (f - c as f32).clamp(0.0, 1.0))
+            let digits = ((f - c as f32).clamp(0.0, 1.0) as f64 * 4294967296.0) as u64;
+            (c, digits.min(u32::MAX as u64) as u32)
         };
-        let ((cx, mut fu), (cy, mut fv)) = (root(u, self.w), root(v, self.h));
+        let ((cx, du), (cy, dv)) = (root(u, self.w), root(v, self.h));
         let mut slot = (cy * self.w + cx) as usize;
         let mut depth = 0;
         while self.nodes[slot] & LEAF == 0 && depth < max_depth {
-            fu *= 2.0;
-            fv *= 2.0;
-            let (bx, by) = ((fu >= 1.0) as u32, (fv >= 1.0) as u32);
-            fu -= bx as f32;
-            fv -= by as f32;
+            let (bx, by) = (du >> (31 - depth) & 1, dv >> (31 - depth) & 1);
             slot = (self.nodes[slot] + bx + 2 * by) as usize;
             depth += 1;
         }
@@ -481,6 +481,51 @@ mod tests {
             let (u, v) = (0.5 * (r[0] + r[2]) as f32, 0.5 * (r[1] + r[3]) as f32);
             assert_eq!(t.locate(u, v), (i, c.depth), "leaf {i} {c:?}");
         }
+    }
+
+    #[test]
+    fn locate_finds_the_leaf_holding_a_point_at_every_depth() {
+        // leaves down to the deepest level around one point of two roots
+        let p = [0.3141592f64, 0.7182818];
+        let t = Quadtree::from_splits(2, 1, |c| {
+            let r = c.rect(2, 1);
+            let (du, dv) = (r[2] - r[0], r[3] - r[1]);
+            let near = |x: f64, lo: f64, d: f64| lo - d <= x && x <= lo + 2.0 * d;
+            near(p[0], r[0], du) && near(p[1], r[1], dv) && c.depth + 1 < MAX_DEPTH
+        });
+        let cells = t.leaf_cells();
+        let holding = |u: f32, v: f32| {
+            let (u, v) = (u.clamp(0.0, 1.0) as f64, v.clamp(0.0, 1.0) as f64);
+            let inside = |x: f64, lo: f64, hi: f64| lo <= x && (x < hi || (hi == 1.0 && x == 1.0));
+            cells
+                .iter()
+                .position(|c| {
+                    let r = c.rect(t.w, t.h);
+                    inside(u, r[0], r[2]) && inside(v, r[1], r[3])
+                })
+                .unwrap()
+        };
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(5);
+        let around = (0..4000).map(|i| {
+            let d = 0.5f64.powi(i % 24);
+            let mut at = |c: f64| (c + (rng.random::<f64>() - 0.5) * d) as f32;
+            (at(p[0]), at(p[1]))
+        });
+        let edges = [
+            (0.0, 0.0),
+            (1.0, 1.0),
+            (0.5, 1.0),
+            (1.0, 0.0),
+            (-0.5, 1.5),
+            (0.75, 0.5),
+        ];
+        for (u, v) in around.chain(edges) {
+            let (leaf, depth) = t.locate(u, v);
+            assert_eq!(leaf, holding(u, v), "({u}, {v})");
+            assert_eq!(depth, cells[leaf].depth);
+        }
+        assert!(cells.iter().any(|c| c.depth + 1 == MAX_DEPTH));
     }
 
     #[test]
