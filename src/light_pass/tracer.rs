@@ -25,12 +25,27 @@ pub(super) struct Texels {
     counts: Vec<AtomicU32>,
 }
 
+/// `n` zeros as atomics, from zeroed memory: the system hands out untouched pages, so a
+/// run pays only for the texels its light reaches, not for the whole lightmap.
+fn zeroed_u64s(n: usize) -> Vec<AtomicU64> {
+    let mut v = std::mem::ManuallyDrop::new(vec![0u64; n]);
+    // SAFETY: AtomicU64 has the size, alignment and bit validity of u64
+    unsafe { Vec::from_raw_parts(v.as_mut_ptr().cast(), v.len(), v.capacity()) }
+}
+
+/// `zeroed_u64s` for counts.
+fn zeroed_u32s(n: usize) -> Vec<AtomicU32> {
+    let mut v = std::mem::ManuallyDrop::new(vec![0u32; n]);
+    // SAFETY: AtomicU32 has the size, alignment and bit validity of u32
+    unsafe { Vec::from_raw_parts(v.as_mut_ptr().cast(), v.len(), v.capacity()) }
+}
+
 impl Texels {
     /// `texels` empty sums.
     pub(super) fn new(texels: usize) -> Self {
         Texels {
-            quanta: (0..texels * 3).map(|_| AtomicU64::new(0)).collect(),
-            counts: (0..texels).map(|_| AtomicU32::new(0)).collect(),
+            quanta: zeroed_u64s(texels * 3),
+            counts: zeroed_u32s(texels),
         }
     }
 
@@ -69,7 +84,7 @@ impl Texels {
         opts: &LightPassOptions,
         batches: std::ops::Range<u64>,
     ) -> Lightmap {
-        let mut lightmap = Lightmap::new(scene_hash, quantum, self.counts.len());
+        let mut lightmap = Lightmap::new(scene_hash, quantum, 0);
         lightmap.photons = batches
             .clone()
             .map(|b| ((b + 1) * BATCH).min(opts.photons) - b * BATCH)
@@ -77,12 +92,19 @@ impl Texels {
         if !batches.is_empty() {
             lightmap.batches = vec![(opts.seed, batches.start, batches.end)];
         }
-        for (t, q) in lightmap.quanta.iter_mut().enumerate() {
-            *q = std::array::from_fn(|c| self.quanta[3 * t + c].load(Ordering::Relaxed));
-        }
-        for (c, a) in lightmap.counts.iter_mut().zip(&self.counts) {
-            *c = a.load(Ordering::Relaxed);
-        }
+        // the sums become the lightmap's in place (texels no photon reached stay untouched)
+        let mut quanta = std::mem::ManuallyDrop::new(self.quanta);
+        assert!(quanta.len() == quanta.capacity() && quanta.len() % 3 == 0);
+        // SAFETY: the threads are done; AtomicU64 has u64's layout, and the allocation of
+        // 3n u64s is that of n [u64; 3] (same size and alignment)
+        lightmap.quanta = unsafe {
+            Vec::from_raw_parts(
+                quanta.as_mut_ptr().cast(),
+                quanta.len() / 3,
+                quanta.len() / 3,
+            )
+        };
+        lightmap.counts = self.counts.into_iter().map(AtomicU32::into_inner).collect();
         lightmap
     }
 }
