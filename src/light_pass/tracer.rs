@@ -94,7 +94,7 @@ impl Texels {
         }
         // the sums become the lightmap's in place (texels no photon reached stay untouched)
         let mut quanta = std::mem::ManuallyDrop::new(self.quanta);
-        assert!(quanta.len() == quanta.capacity() && quanta.len() % 3 == 0);
+        assert!(quanta.len() == quanta.capacity() && quanta.len().is_multiple_of(3));
         // SAFETY: the threads are done; AtomicU64 has u64's layout, and the allocation of
         // 3n u64s is that of n [u64; 3] (same size and alignment)
         lightmap.quanta = unsafe {
