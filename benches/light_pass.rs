@@ -1,7 +1,7 @@
 //! Light-pass throughput on arvo's scenes: caustic photons per second with fixed and with
 //! adaptive texels (the adaptive pilot's photons counted in the time, not in the rate), and
-//! the wavefront light pass's time and traced vertices per second where wavefronts apply,
-//! on 1 and 2 threads; medians of 5 runs. Beside `throughput`'s incoherent rays/s on the same
+//! the wavefront light pass's time and traced vertices per second where wavefronts apply by
+//! default at its 262,144 vertices (not on the knots: too many triangles), on 1 and 2 threads; medians of 5 runs. Beside `throughput`'s incoherent rays/s on the same
 //! scene it tells what a photon costs beyond its rays.
 //!
 //! `cargo bench --bench light_pass [-- SCENE.toml ... | knot_1m]` (default: glass_ball, ring,
@@ -34,7 +34,7 @@ fn configure(scene: &mut Scene, mode: Mode) {
     (scene.light.adaptive, scene.light.wavefront) = match mode {
         Mode::Fixed => (None, Wavefront::Off),
         Mode::Adaptive => (Some(adaptive), Wavefront::Off),
-        Mode::Wavefront => (Some(adaptive), Wavefront::On),
+        Mode::Wavefront => (Some(adaptive), Wavefront::Auto),
     };
     scene.light.wavefront_vertices = Some(VERTICES);
 }
@@ -82,9 +82,12 @@ fn main() {
                     Mode::Wavefront => 4 * VERTICES,
                     _ => PHOTONS,
                 };
+                if matches!(mode, Mode::Wavefront) && scene.wavefront_vertices(photons).is_none() {
+                    println!("{name}, {label}, {threads}, -, not by default: too many triangles");
+                    continue;
+                }
                 let (secs, vertices) = median_seconds(&scene, photons, threads);
                 let rate = match mode {
-                    Mode::Wavefront if vertices == 0 => "no wavefront applies".to_string(),
                     Mode::Wavefront => format!("{:.3} M vertices/s", vertices as f64 / secs / 1e6),
                     _ => format!("{:.2} M photons/s", photons as f64 / secs / 1e6),
                 };
