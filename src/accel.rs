@@ -215,12 +215,14 @@ impl Level {
     #[inline]
     fn intersect(&self, ray: &Ray) -> Option<(f32, u32, [f32; 2])> {
         let ray = &positive_zeros(ray);
-        let shear = RayShear::new(ray);
         let mut best = (ray.tmax, u32::MAX);
         let mut bary = [0.0; 2];
+        // the bounded shapes see the ray from `STEP_BACK` behind its origin, triangles too
+        // (their shear carries the origin)
+        let mut back = stepped_back(ray);
+        let shear = RayShear::new(&back);
         if self.few {
             // the BVH's own test on every shape: the same ray, the same nearer-than rule
-            let mut back = stepped_back(ray);
             let mut found = None;
             for (slot, shape) in self.shapes[..self.bounded].iter().enumerate() {
                 let t = nearer(shape, &back, &shear, &mut bary);
@@ -233,7 +235,6 @@ impl Level {
                 best = (back.tmax - STEP_BACK, slot);
             }
         } else if let Some(bvh) = &self.bvh {
-            let back = stepped_back(ray);
             let mut hit = RayHit::none();
             if bvh.ray_traverse(back, &mut hit, |r, slot| {
                 nearer(&self.shapes[slot], r, &shear, &mut bary)
@@ -244,7 +245,7 @@ impl Level {
         let mut r = *ray;
         for slot in self.bounded..self.shapes.len() {
             r.tmax = best.0;
-            let t = self.shapes[slot].intersect(&r, &shear);
+            let t = self.shapes[slot].intersect(&r, &RayShear::new(&r));
             if t < best.0 {
                 best = (t, slot as u32);
             }
@@ -255,21 +256,20 @@ impl Level {
     #[inline]
     fn occluded(&self, ray: &Ray) -> bool {
         let ray = &positive_zeros(ray);
-        let shear = RayShear::new(ray);
         if self.shapes[self.bounded..]
             .iter()
-            .any(|s| s.intersect(ray, &shear).is_finite())
+            .any(|s| s.intersect(ray, &RayShear::new(ray)).is_finite())
         {
             return true;
         }
+        let back = stepped_back(ray);
+        let shear = RayShear::new(&back);
         if self.few {
-            let back = stepped_back(ray);
             return self.shapes[..self.bounded]
                 .iter()
                 .any(|s| s.intersect(&back, &shear) < back.tmax);
         }
         self.bvh.as_ref().is_some_and(|bvh| {
-            let back = stepped_back(ray);
             !bvh.ray_traverse_miss(back, |r, slot| self.shapes[slot].intersect(r, &shear))
         })
     }
@@ -608,6 +608,63 @@ impl Accel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn triangle_hits_are_as_far_as_sphere_hits_with_and_without_the_bvh() {
+        // a triangle in the plane z = 3 and a sphere touching z = 5, alone (tested one by
+        // one) and among 20 far-off triangles (through the BVH)
+        let tri = |z: f32, x: f32| {
+            Shape::Triangle(Triangle {
+                v0: Vec3A::new(x - 1.0, -1.0, z),
+                v1: Vec3A::new(x + 1.0, -1.0, z),
+                v2: Vec3A::new(x, 1.0, z),
+            })
+        };
+        let ball = Shape::Sphere(crate::geometry::Sphere {
+            center: Vec3A::new(0.0, 0.0, 6.0),
+            radius: 1.0,
+        });
+        for extra in [0, 20] {
+            let mut prims = vec![
+                (tri(3.0, 0.0), PrimInfo::new(0, 0)),
+                (ball, PrimInfo::new(0, 1)),
+            ];
+            prims.extend((0..extra).map(|i| (tri(3.0, 10.0 + i as f32), PrimInfo::new(0, 2))));
+            let accel = Accel::build(prims, Vec::new(), &[]);
+            let at = |x: f32, tmax: f32| {
+                let ray = Ray::new(Vec3A::new(x, 0.0, 0.0), Vec3A::Z, 0.0, tmax);
+                (
+                    accel.intersect(&ray, 0.0).map(|h| h.t),
+                    accel.occluded(&ray, 0.0),
+                )
+            };
+            let (t, _) = at(0.0, f32::INFINITY);
+            assert!(
+                (t.unwrap() - 3.0).abs() < 1e-5,
+                "{extra} extra: triangle at {t:?}"
+            );
+            let (t, _) = at(0.0, 2.9999);
+            assert!(
+                t.is_none(),
+                "{extra} extra: a triangle beyond tmax hit at {t:?}"
+            );
+            assert!(
+                !at(0.0, 2.9999).1,
+                "{extra} extra: occluded by a triangle beyond tmax"
+            );
+            let (t, _) = at(0.5, f32::INFINITY);
+            assert!((t.unwrap() - 3.0).abs() < 1e-5, "{extra} extra");
+            // beside the triangle, the sphere
+            let ray = Ray::new(Vec3A::new(0.0, 1.5, 0.0), Vec3A::Z, 0.0, f32::INFINITY);
+            assert!(accel.intersect(&ray, 0.0).is_none());
+            let ray = Ray::new(Vec3A::new(0.0, -0.5, 4.0), Vec3A::Z, 0.0, f32::INFINITY);
+            let t = accel.intersect(&ray, 0.0).unwrap().t;
+            assert!(
+                (t - (2.0 - 0.75f32.sqrt())).abs() < 1e-5,
+                "{extra} extra: sphere at {t}"
+            );
+        }
+    }
 
     #[test]
     fn swept_bounds_hold_the_object_at_every_instant() {
