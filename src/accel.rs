@@ -242,10 +242,11 @@ impl Level {
                 best = (hit.t - STEP_BACK, hit.primitive_id);
             }
         }
+        // the unbounded shapes (planes) take the ray as it is; no shear (triangles' alone)
         let mut r = *ray;
         for slot in self.bounded..self.shapes.len() {
             r.tmax = best.0;
-            let t = self.shapes[slot].intersect(&r, &RayShear::new(&r));
+            let t = self.shapes[slot].intersect(&r, &shear);
             if t < best.0 {
                 best = (t, slot as u32);
             }
@@ -256,14 +257,15 @@ impl Level {
     #[inline]
     fn occluded(&self, ray: &Ray) -> bool {
         let ray = &positive_zeros(ray);
+        let back = stepped_back(ray);
+        let shear = RayShear::new(&back);
+        // planes take the ray as it is (and no shear: that is triangles' alone)
         if self.shapes[self.bounded..]
             .iter()
-            .any(|s| s.intersect(ray, &RayShear::new(ray)).is_finite())
+            .any(|s| s.intersect(ray, &shear).is_finite())
         {
             return true;
         }
-        let back = stepped_back(ray);
-        let shear = RayShear::new(&back);
         if self.few {
             return self.shapes[..self.bounded]
                 .iter()
