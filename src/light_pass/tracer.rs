@@ -49,11 +49,11 @@ impl Texels {
         }
     }
 
-    /// Adds `count` photons' quanta `n` to texel `t`.
+    /// Adds one photon's quanta `n` to texel `t`.
     #[inline]
-    fn add(&self, t: usize, count: u32, n: [u64; 3]) {
+    fn add(&self, t: usize, n: [u64; 3]) {
         self.deposit(t, n);
-        self.counts[t].fetch_add(count, Ordering::Relaxed);
+        self.counts[t].fetch_add(1, Ordering::Relaxed);
     }
 
     /// Asks the CPU to fetch texel `t`'s sums into its cache.
@@ -114,8 +114,8 @@ const GATHER_DEPTH: usize = 32;
 
 /// One batch's landings on their way to the shared `Texels`: each texel's cache lines are
 /// fetched when its landing arrives and added to `GATHER_DEPTH` landings later, so the
-/// photon loop does not wait on memory at each atomic add. Integer sums: the order of the
-/// adds does not change them.
+/// photon loop does not wait on memory at each atomic add; dropping it adds what it still
+/// holds. Integer sums: the order of the adds does not change them.
 struct Gather<'a> {
     texels: &'a Texels,
     pending: [(usize, [u64; 3]); GATHER_DEPTH],
@@ -139,7 +139,7 @@ impl<'a> Gather<'a> {
         self.texels.prefetch(t);
         let slot = &mut self.pending[self.received % GATHER_DEPTH];
         if self.received >= GATHER_DEPTH {
-            self.texels.add(slot.0, 1, slot.1);
+            self.texels.add(slot.0, slot.1);
         }
         *slot = (t, n);
         self.received += 1;
@@ -149,7 +149,7 @@ impl<'a> Gather<'a> {
 impl Drop for Gather<'_> {
     fn drop(&mut self) {
         for &(t, n) in &self.pending[..self.received.min(GATHER_DEPTH)] {
-            self.texels.add(t, 1, n);
+            self.texels.add(t, n);
         }
     }
 }
