@@ -50,10 +50,13 @@ pub fn run(args: &LightArgs) -> Result<()> {
     if let (Some(i), false) = (&indirect, quiet) {
         print_indirect(i);
     }
-    lightmap::write(&args.output, &lighting.lightmap, &lighting.layout)?;
+    // written on the run's threads (`--threads 1`: one)
+    pool.install(|| lightmap::write(&args.output, &lighting.lightmap, &lighting.layout))?;
     let beside = lightmap::indirect_path(&args.output);
     match &indirect {
-        Some(i) => lightmap::write(&beside, &i.lighting.lightmap, &i.lighting.layout)?,
+        Some(i) => {
+            pool.install(|| lightmap::write(&beside, &i.lighting.lightmap, &i.lighting.layout))?
+        }
         // a stale indirect part of an earlier run must not pair with this lightmap
         None if beside.exists() => std::fs::remove_file(&beside).map_err(|e| {
             Error::input(

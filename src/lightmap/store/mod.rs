@@ -208,9 +208,16 @@ pub fn write_patches(
         .insert(Text::from(records::FILE_RECORD), text(&record));
     let image = Image::from_layers(attrs, layers);
     // ZIP blocks in increasing line order: exr's parallel compressor writes them sorted, so
-    // the bytes are those of a sequential write
+    // the bytes are those of a sequential write; in a pool of one thread, sequential
+    let one_thread = rayon::current_num_threads() == 1;
     crate::image_io::write_atomically(path, |tmp| {
-        image.write().to_file(tmp).map_err(|e| Error::Encode {
+        let write = image.write();
+        let write = if one_thread {
+            write.non_parallel()
+        } else {
+            write
+        };
+        write.to_file(tmp).map_err(|e| Error::Encode {
             path: path.to_path_buf(),
             message: e.to_string(),
         })
