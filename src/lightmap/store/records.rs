@@ -13,6 +13,20 @@ pub const FILE_RECORD: &str = "arvo";
 /// Name of a patch record's attribute.
 pub const PATCH_RECORD: &str = "arvo.patch";
 
+/// FNV-1a's 64-bit prime.
+const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
+
+/// `FNV_PRIME` to the power `n` (mod 2^64): what `n` zero bytes multiply the sum by.
+const fn fnv_prime_power(n: u32) -> u64 {
+    let mut p = 1u64;
+    let mut i = 0;
+    while i < n {
+        p = p.wrapping_mul(FNV_PRIME);
+        i += 1;
+    }
+    p
+}
+
 /// FNV-1a, 64 bits, over everything a lightmap file says.
 pub struct Checksum(u64);
 
@@ -25,7 +39,19 @@ impl Checksum {
     /// Feeds `bytes`.
     pub fn add(&mut self, bytes: &[u8]) {
         for &b in bytes {
-            self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+            self.0 = (self.0 ^ b as u64).wrapping_mul(FNV_PRIME);
+        }
+    }
+
+    /// Feeds the little-endian bytes of `x` (`N` of them): where they are all zero, as one
+    /// product (a zero byte only multiplies), the same sum at a fraction of the work on the
+    /// texels no light reached.
+    #[inline]
+    fn add_word<const N: usize>(&mut self, x: u64) {
+        if x == 0 {
+            self.0 = self.0.wrapping_mul(const { fnv_prime_power(N as u32) });
+        } else {
+            self.add(&x.to_le_bytes()[..N]);
         }
     }
 
@@ -40,19 +66,19 @@ impl Checksum {
     ) {
         self.add(record.as_bytes());
         for q in quanta {
-            for c in q {
-                self.add(&c.to_le_bytes());
+            for &c in q {
+                self.add_word::<8>(c);
             }
         }
-        for c in counts {
-            self.add(&c.to_le_bytes());
+        for &c in counts {
+            self.add_word::<4>(c as u64);
         }
         for a in areas {
-            self.add(&a.to_bits().to_le_bytes());
+            self.add_word::<4>(a.to_bits() as u64);
         }
         for e in irradiance {
             for v in e.to_array() {
-                self.add(&v.to_bits().to_le_bytes());
+                self.add_word::<4>(v.to_bits() as u64);
             }
         }
     }
@@ -116,4 +142,24 @@ pub fn split_checksum(record: &str) -> (String, Option<&str>) {
         .map(|l| format!("{l}\n"))
         .collect();
     (body, field(record, "checksum"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn words_hash_as_their_bytes_do() {
+        let words = [0u64, 7, 0, u64::MAX, 0, 1 << 40, 0, 0, 0xdead_beef];
+        let (mut by_word, mut by_byte) = (Checksum::new(), Checksum::new());
+        for &w in &words {
+            by_word.add_word::<8>(w);
+            by_byte.add(&w.to_le_bytes());
+            let w4 = w as u32 as u64;
+            by_word.add_word::<4>(w4);
+            by_byte.add(&w4.to_le_bytes()[..4]);
+        }
+        assert_eq!(by_word.hex(), by_byte.hex());
+        assert_ne!(by_word.hex(), Checksum::new().hex());
+    }
 }
