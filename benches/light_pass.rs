@@ -1,8 +1,9 @@
 //! Light-pass throughput on arvo's scenes: caustic photons per second with fixed and with
 //! adaptive texels (the adaptive pilot's photons counted in the time, not in the rate), and
 //! the wavefront light pass's time and traced vertices per second where wavefronts apply by
-//! default at its 262,144 vertices (not on the knots: too many triangles), on 1 and 2 threads; medians of 5 runs. Beside `throughput`'s incoherent rays/s on the same
-//! scene it tells what a photon costs beyond its rays.
+//! default at its 262,144 vertices (not on the knots: too many triangles), on 1 and 2
+//! threads; medians of 5 runs. Beside `throughput`'s incoherent rays/s on the same scene it
+//! tells what a photon costs beyond its rays.
 //!
 //! `cargo bench --bench light_pass [-- SCENE.toml ... | knot_1m]` (default: glass_ball, ring,
 //! glass_knot and the 1M-triangle knot).
@@ -83,7 +84,8 @@ fn main() {
                     _ => PHOTONS,
                 };
                 if matches!(mode, Mode::Wavefront) && scene.wavefront_vertices(photons).is_none() {
-                    println!("{name}, {label}, {threads}, -, not by default: too many triangles");
+                    let why = "not by default: too many triangles";
+                    println!("{name}, {label}, {threads}, -, {why}");
                     continue;
                 }
                 let (secs, vertices) = median_seconds(&scene, photons, threads);

@@ -123,7 +123,7 @@ pub struct Hit {
     pub mover: u32,
     /// Shutter fraction of the ray.
     pub time: f32,
-    /// Barycentrics (b1, b2) of a triangle hit (0 for other shapes).
+    /// Barycentrics (b1, b2) of a triangle hit (meaningless for other shapes).
     pub bary: [f32; 2],
 }
 
@@ -222,7 +222,8 @@ impl Level {
         let mut back = stepped_back(ray);
         let shear = RayShear::new(&back);
         if self.few {
-            // the BVH's own test on every shape: the same ray, the same nearer-than rule
+            // every shape, on the ray and with the nearer-than rule the BVH traversal uses (it
+            // would skip shapes by their boxes, which hold every hit)
             let mut found = None;
             for (slot, shape) in self.shapes[..self.bounded].iter().enumerate() {
                 let t = nearer(shape, &back, &shear, &mut bary);

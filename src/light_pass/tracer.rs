@@ -28,6 +28,7 @@ pub(super) struct Texels {
 /// `n` zeros as atomics, from zeroed memory: the system hands out untouched pages, so a
 /// run pays only for the texels its light reaches, not for the whole lightmap.
 fn zeroed_u64s(n: usize) -> Vec<AtomicU64> {
+    const { assert!(align_of::<AtomicU64>() == align_of::<u64>()) };
     let mut v = std::mem::ManuallyDrop::new(vec![0u64; n]);
     // SAFETY: AtomicU64 has the size, alignment and bit validity of u64
     unsafe { Vec::from_raw_parts(v.as_mut_ptr().cast(), v.len(), v.capacity()) }
@@ -35,6 +36,7 @@ fn zeroed_u64s(n: usize) -> Vec<AtomicU64> {
 
 /// `zeroed_u64s` for counts.
 fn zeroed_u32s(n: usize) -> Vec<AtomicU32> {
+    const { assert!(align_of::<AtomicU32>() == align_of::<u32>()) };
     let mut v = std::mem::ManuallyDrop::new(vec![0u32; n]);
     // SAFETY: AtomicU32 has the size, alignment and bit validity of u32
     unsafe { Vec::from_raw_parts(v.as_mut_ptr().cast(), v.len(), v.capacity()) }
@@ -56,16 +58,21 @@ impl Texels {
         self.counts[t].fetch_add(1, Ordering::Relaxed);
     }
 
-    /// Asks the CPU to fetch texel `t`'s sums into its cache.
+    /// Asks the CPU to fetch texel `t`'s sums into its cache (its 24 bytes of quanta may
+    /// straddle two lines).
     #[inline]
     fn prefetch(&self, t: usize) {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: prefetching is a hint; it reads nothing and faults on no address
         unsafe {
             use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-            _mm_prefetch::<_MM_HINT_T0>(self.quanta.as_ptr().wrapping_add(3 * t).cast());
+            let q = self.quanta.as_ptr();
+            _mm_prefetch::<_MM_HINT_T0>(q.wrapping_add(3 * t).cast());
+            _mm_prefetch::<_MM_HINT_T0>(q.wrapping_add(3 * t + 2).cast());
             _mm_prefetch::<_MM_HINT_T0>(self.counts.as_ptr().wrapping_add(t).cast());
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = t;
     }
 
     /// Adds quanta that no photon carried (a wavefront's) to texel `t`.
@@ -93,6 +100,7 @@ impl Texels {
             lightmap.batches = vec![(opts.seed, batches.start, batches.end)];
         }
         // the sums become the lightmap's in place (texels no photon reached stay untouched)
+        const { assert!(align_of::<AtomicU64>() == align_of::<[u64; 3]>()) };
         let mut quanta = std::mem::ManuallyDrop::new(self.quanta);
         assert!(quanta.len() == quanta.capacity() && quanta.len().is_multiple_of(3));
         // SAFETY: the threads are done; AtomicU64 has u64's layout, and the allocation of

@@ -206,6 +206,7 @@ impl Quadtree {
             let digits = ((f - c as f32).clamp(0.0, 1.0) as f64 * 4294967296.0) as u64;
             (c, digits.min(u32::MAX as u64) as u32)
         };
+        const { assert!(MAX_DEPTH < 32) };
         let ((cx, du), (cy, dv)) = (root(u, self.w), root(v, self.h));
         let mut slot = (cy * self.w + cx) as usize;
         let mut depth = 0;
@@ -491,7 +492,7 @@ mod tests {
             let r = c.rect(2, 1);
             let (du, dv) = (r[2] - r[0], r[3] - r[1]);
             let near = |x: f64, lo: f64, d: f64| lo - d <= x && x <= lo + 2.0 * d;
-            near(p[0], r[0], du) && near(p[1], r[1], dv) && c.depth + 1 < MAX_DEPTH
+            near(p[0], r[0], du) && near(p[1], r[1], dv) && c.depth < MAX_DEPTH
         });
         let cells = t.leaf_cells();
         let holding = |u: f32, v: f32| {
@@ -525,7 +526,7 @@ mod tests {
             assert_eq!(leaf, holding(u, v), "({u}, {v})");
             assert_eq!(depth, cells[leaf].depth);
         }
-        assert!(cells.iter().any(|c| c.depth + 1 == MAX_DEPTH));
+        assert!(cells.iter().any(|c| c.depth == MAX_DEPTH));
     }
 
     #[test]

@@ -48,6 +48,7 @@ impl Checksum {
     /// texels no light reached.
     #[inline]
     fn add_word<const N: usize>(&mut self, x: u64) {
+        const { assert!(N <= 8) };
         if x == 0 {
             self.0 = self.0.wrapping_mul(const { fnv_prime_power(N as u32) });
         } else {
