@@ -29,17 +29,24 @@ pub fn scenes(defaults: &[&str]) -> Vec<PathBuf> {
     }
 }
 
-/// The 1M-triangle knot's scene file, written (with its mesh) under `target/bench/` unless it
-/// is there already.
+/// The 1M-triangle knot's scene file under `target/bench/`: glass_knot's scene, written anew
+/// each time, and its mesh, written unless it is there already.
 fn knot_1m(root: &Path) -> PathBuf {
     let dir = root.join("target/bench").join(KNOT_1M);
     let (scene, mesh) = (dir.join(format!("{KNOT_1M}.toml")), dir.join("knot.obj"));
-    if !scene.is_file() {
-        knot_mesh::write_knot(&mesh, 3500, 144).unwrap_or_else(|e| panic!("{mesh:?}: {e}"));
-        let text = std::fs::read_to_string(root.join("scenes/glass_knot.toml"))
-            .expect("scenes/glass_knot.toml")
-            .replace("meshes/knot.obj", "knot.obj");
-        std::fs::write(&scene, text).unwrap_or_else(|e| panic!("{scene:?}: {e}"));
+    if !mesh.is_file() {
+        // written beside and renamed, so an interrupted run leaves no partial mesh
+        let part = dir.join("knot.obj.part");
+        knot_mesh::write_knot(&part, 3500, 144).unwrap_or_else(|e| panic!("{part:?}: {e}"));
+        std::fs::rename(&part, &mesh).unwrap_or_else(|e| panic!("{mesh:?}: {e}"));
     }
+    let text = std::fs::read_to_string(root.join("scenes/glass_knot.toml"))
+        .expect("scenes/glass_knot.toml");
+    assert!(
+        text.contains("meshes/knot.obj"),
+        "glass_knot.toml no longer names its mesh"
+    );
+    std::fs::write(&scene, text.replace("meshes/knot.obj", "knot.obj"))
+        .unwrap_or_else(|e| panic!("{scene:?}: {e}"));
     scene
 }
