@@ -2,15 +2,15 @@
 //! one BVH per moving object in its own frame: closest-hit and any-hit (shadow) queries at a
 //! time in the shutter, and the surface data at a hit.
 
-use crate::geometry::{RayShear, Shape, Triangle};
-use glam::{Affine3A, Quat, Vec3A};
-use obvhs::{
-    BvhBuildParams,
-    aabb::Aabb,
-    cwbvh::{CwBvh, builder::build_cwbvh},
-    ray::{Ray, RayHit},
-};
-use std::time::Duration;
+mod level;
+mod motion;
+
+pub use motion::Motion;
+
+use crate::geometry::{Shape, Triangle};
+use glam::{Affine3A, Vec3A};
+use level::Level;
+use obvhs::{aabb::Aabb, ray::Ray};
 
 /// What a primitive belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -66,52 +66,6 @@ pub const NO_PATCH: u32 = u32::MAX;
 /// `mover` of a static primitive.
 pub const STATIC: u32 = u32::MAX;
 
-/// Rigid motion of an object over the shutter: at shutter fraction s in [0, 1], rotation by
-/// s of `rotation` (slerp) about `pivot`, then translation by s x `translate`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Motion {
-    /// Point the rotation turns about (m).
-    pub pivot: Vec3A,
-    /// Displacement over the whole shutter (m).
-    pub translate: Vec3A,
-    /// Rotation over the whole shutter.
-    pub rotation: Quat,
-}
-
-impl Motion {
-    /// Object-to-world transform at shutter fraction `s`.
-    #[inline]
-    pub fn at(&self, s: f32) -> Affine3A {
-        let r = Quat::IDENTITY.slerp(self.rotation, s);
-        Affine3A::from_translation((self.pivot + s * self.translate).into())
-            * Affine3A::from_quat(r)
-            * Affine3A::from_translation((-self.pivot).into())
-    }
-
-    /// Bounds of `b` over the whole shutter (sampled at 17 instants, padded for the arcs).
-    pub fn swept(&self, b: &Aabb) -> Aabb {
-        let corners = |m: Affine3A| {
-            (0..8).map(move |k| {
-                m.transform_point3a(Vec3A::new(
-                    [b.min.x, b.max.x][k & 1],
-                    [b.min.y, b.max.y][k >> 1 & 1],
-                    [b.min.z, b.max.z][k >> 2],
-                ))
-            })
-        };
-        let mut out = Aabb::empty();
-        for i in 0..=16 {
-            for p in corners(self.at(i as f32 / 16.0)) {
-                out.extend(p);
-            }
-        }
-        // a rotating corner bulges between samples by at most r (1 - cos(angle / 32))
-        let (_, angle) = self.rotation.to_axis_angle();
-        let pad = b.diagonal().length() * (1.0 - (angle / 32.0).cos()) + 1e-6;
-        Aabb::new(out.min - Vec3A::splat(pad), out.max + Vec3A::splat(pad))
-    }
-}
-
 /// The nearest hit of a ray: distance, primitive slot and which structure holds it.
 #[derive(Clone, Copy, Debug)]
 pub struct Hit {
@@ -160,178 +114,6 @@ pub struct Arrival {
     pub ng: Vec3A,
     /// Unit shading normal facing the arrival side.
     pub ns: Vec3A,
-}
-
-/// A BVH over some shapes, with the unbounded ones beside it.
-struct Level {
-    bvh: Option<CwBvh>,
-    /// Shapes in BVH order, followed by the unbounded ones.
-    shapes: Vec<Shape>,
-    info: Vec<PrimInfo>,
-    bounded: usize,
-    /// At most `FEW` bounded shapes and no distance field among them: tested one by one.
-    few: bool,
-}
-
-impl Level {
-    fn build(prims: Vec<(Shape, PrimInfo)>) -> Level {
-        let (bounded, unbounded): (Vec<_>, Vec<_>) =
-            prims.into_iter().partition(|(s, _)| s.aabb().is_some());
-        let aabbs: Vec<Aabb> = bounded.iter().filter_map(|(s, _)| s.aabb()).collect();
-        // obvhs's parallel leaf collapse orders primitives by thread timing; one thread makes
-        // the BVH, and so the winner of exact-tie hits, the same on every run.
-        let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build();
-        let build = || {
-            build_cwbvh(
-                &aabbs,
-                BvhBuildParams::medium_build(),
-                &mut Duration::default(),
-            )
-        };
-        let bvh = (!aabbs.is_empty()).then(|| match &one_thread {
-            Ok(pool) => pool.install(build),
-            Err(_) => build(),
-        });
-        let order: Vec<usize> = match &bvh {
-            Some(b) => b.primitive_indices.iter().map(|&i| i as usize).collect(),
-            None => Vec::new(),
-        };
-        let mut shapes: Vec<Shape> = order.iter().map(|&i| bounded[i].0).collect();
-        let mut info: Vec<PrimInfo> = order.iter().map(|&i| bounded[i].1).collect();
-        let n_bounded = shapes.len();
-        let few = n_bounded <= FEW && !shapes.iter().any(|s| matches!(s, Shape::Sdf(_)));
-        shapes.extend(unbounded.iter().map(|p| p.0));
-        info.extend(unbounded.iter().map(|p| p.1));
-        Level {
-            bvh,
-            shapes,
-            few,
-            info,
-            bounded: n_bounded,
-        }
-    }
-
-    /// Nearest (t, slot, barycentrics where it is a triangle) in `(ray.tmin, ray.tmax)`.
-    #[inline]
-    fn intersect(&self, ray: &Ray) -> Option<(f32, u32, [f32; 2])> {
-        let ray = &positive_zeros(ray);
-        let mut best = (ray.tmax, u32::MAX);
-        let mut bary = [0.0; 2];
-        // the bounded shapes see the ray from `STEP_BACK` behind its origin, triangles too
-        // (their shear carries the origin)
-        let mut back = stepped_back(ray);
-        let shear = RayShear::new(&back);
-        if self.few {
-            // every shape, on the ray and with the nearer-than rule the BVH traversal uses (it
-            // would skip shapes by their boxes, which hold every hit)
-            let mut found = None;
-            for (slot, shape) in self.shapes[..self.bounded].iter().enumerate() {
-                let t = nearer(shape, &back, &shear, &mut bary);
-                if t < back.tmax {
-                    back.tmax = t;
-                    found = Some(slot as u32);
-                }
-            }
-            if let Some(slot) = found {
-                best = (back.tmax - STEP_BACK, slot);
-            }
-        } else if let Some(bvh) = &self.bvh {
-            let mut hit = RayHit::none();
-            if bvh.ray_traverse(back, &mut hit, |r, slot| {
-                nearer(&self.shapes[slot], r, &shear, &mut bary)
-            }) {
-                best = (hit.t - STEP_BACK, hit.primitive_id);
-            }
-        }
-        // the unbounded shapes (planes) take the ray as it is; no shear (triangles' alone)
-        let mut r = *ray;
-        for slot in self.bounded..self.shapes.len() {
-            r.tmax = best.0;
-            let t = self.shapes[slot].intersect(&r, &shear);
-            if t < best.0 {
-                best = (t, slot as u32);
-            }
-        }
-        (best.1 != u32::MAX).then_some((best.0, best.1, bary))
-    }
-
-    #[inline]
-    fn occluded(&self, ray: &Ray) -> bool {
-        let ray = &positive_zeros(ray);
-        let back = stepped_back(ray);
-        let shear = RayShear::new(&back);
-        // planes take the ray as it is (and no shear: that is triangles' alone)
-        if self.shapes[self.bounded..]
-            .iter()
-            .any(|s| s.intersect(ray, &shear).is_finite())
-        {
-            return true;
-        }
-        if self.few {
-            return self.shapes[..self.bounded]
-                .iter()
-                .any(|s| s.intersect(&back, &shear) < back.tmax);
-        }
-        self.bvh.as_ref().is_some_and(|bvh| {
-            !bvh.ray_traverse_miss(back, |r, slot| self.shapes[slot].intersect(r, &shear))
-        })
-    }
-}
-
-/// `shape`'s hit distance along `ray` (infinite where it misses); where it is a triangle hit
-/// nearer than `ray.tmax`, the hit's barycentrics go to `bary`.
-#[inline]
-fn nearer(shape: &Shape, ray: &Ray, shear: &RayShear, bary: &mut [f32; 2]) -> f32 {
-    match shape {
-        Shape::Triangle(tri) => tri
-            .intersect(ray, shear)
-            .map_or(f32::INFINITY, |(t, b1, b2)| {
-                if t < ray.tmax {
-                    *bary = [b1, b2];
-                }
-                t
-            }),
-        s => s.intersect(ray, shear),
-    }
-}
-
-/// Bounded shapes a level tests one by one rather than through its BVH: for so few, the
-/// tree's node tests cost more than the shapes' own. Not distance fields: their march
-/// depends on how near a hit the ray already has, so the order of the tests would show.
-const FEW: usize = 4;
-
-/// How far (in units of the ray's unit direction) BVH rays start behind their origin. obvhs
-/// skips a node whose exit lies nearer than 1e-4 along the ray (its traversal's `EPSILON`), so a
-/// ray that starts inside a shape and leaves its bounds within 1e-4 (a refracted ray entering
-/// a box just short of its edge) would miss the face it leaves by and leak through.
-const STEP_BACK: f32 = 2e-4;
-
-/// `ray` started `STEP_BACK` behind its origin, its interval shifted to match: the same hits,
-/// at `STEP_BACK` more distance.
-#[inline]
-fn stepped_back(ray: &Ray) -> Ray {
-    Ray::new(
-        ray.origin - ray.direction * STEP_BACK,
-        ray.direction,
-        ray.tmin + STEP_BACK,
-        ray.tmax + STEP_BACK,
-    )
-}
-
-/// `ray` with every -0.0 of its direction made +0.0. obvhs takes a ray's octant from
-/// `d < 0.0` but its inverse direction from the sign bit, so a -0.0 component (a negated axis,
-/// e.g. the shadow ray toward a light shining straight down) made it miss flat boxes.
-#[inline]
-fn positive_zeros(ray: &Ray) -> Ray {
-    let d = ray.direction;
-    if d.to_array()
-        .iter()
-        .any(|c| c.to_bits() == (-0.0f32).to_bits())
-    {
-        Ray::new(ray.origin, d + Vec3A::ZERO, ray.tmin, ray.tmax)
-    } else {
-        *ray
-    }
 }
 
 /// A moving object: its motion, its own BVH (in its frame at shutter open) and swept bounds.
@@ -667,32 +449,5 @@ mod tests {
                 "{extra} extra: sphere at {t}"
             );
         }
-    }
-
-    #[test]
-    fn swept_bounds_hold_the_object_at_every_instant() {
-        let m = Motion {
-            pivot: Vec3A::new(0.0, 1.0, 0.0),
-            translate: Vec3A::new(2.0, 0.0, 0.0),
-            rotation: Quat::from_rotation_z(1.5),
-        };
-        let b = Aabb::new(Vec3A::new(-1.0, 0.5, -0.2), Vec3A::new(1.0, 1.5, 0.2));
-        let swept = m.swept(&b);
-        for i in 0..=1000 {
-            let t = m.at(i as f32 / 1000.0);
-            for k in 0..8 {
-                let c = Vec3A::new(
-                    [b.min.x, b.max.x][k & 1],
-                    [b.min.y, b.max.y][k >> 1 & 1],
-                    [b.min.z, b.max.z][k >> 2],
-                );
-                let p = t.transform_point3a(c);
-                assert!(
-                    p.cmpge(swept.min - 1e-5).all() && p.cmple(swept.max + 1e-5).all(),
-                    "{p} outside at {i}"
-                );
-            }
-        }
-        assert!((m.at(1.0).transform_point3a(m.pivot) - (m.pivot + m.translate)).length() < 1e-6);
     }
 }
