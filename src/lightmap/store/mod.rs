@@ -153,24 +153,8 @@ pub fn write_patches(
                     .insert(Text::from(records::PATCH_RECORD), text(record));
                 // adaptive texels fill their near-square image row by row, the rest zero
                 let pad = w * h - p.texels();
-                let f32s = |f: &dyn Fn(usize) -> f32| {
-                    FlatSamples::F32(
-                        range
-                            .clone()
-                            .map(f)
-                            .chain(std::iter::repeat_n(0.0, pad))
-                            .collect(),
-                    )
-                };
-                let u32s = |f: &dyn Fn(usize) -> u32| {
-                    FlatSamples::U32(
-                        range
-                            .clone()
-                            .map(f)
-                            .chain(std::iter::repeat_n(0, pad))
-                            .collect(),
-                    )
-                };
+                let f32s = |f: &dyn Fn(usize) -> f32| FlatSamples::F32(padded(&range, pad, f));
+                let u32s = |f: &dyn Fn(usize) -> u32| FlatSamples::U32(padded(&range, pad, f));
                 let mut channels = vec![
                     AnyChannel::new("R", f32s(&|t| e[t].x)),
                     AnyChannel::new("G", f32s(&|t| e[t].y)),
@@ -213,6 +197,19 @@ pub fn write_patches(
             message: e.to_string(),
         })
     })
+}
+
+/// `f` of every texel of `range`, then `pad` zeros.
+fn padded<T: Default + Clone>(
+    range: &std::ops::Range<usize>,
+    pad: usize,
+    f: &dyn Fn(usize) -> T,
+) -> Vec<T> {
+    range
+        .clone()
+        .map(f)
+        .chain(std::iter::repeat_n(T::default(), pad))
+        .collect()
 }
 
 /// Writes `image` to `tmp`, its blocks compressed on `threads` threads (exr's own parallel
