@@ -283,7 +283,9 @@ impl SubCells<'_> {
             let on = if inside {
                 square
             } else {
-                self.domain.iter().fold(square, |p, &k| p.clip(k))
+                self.domain
+                    .iter()
+                    .fold(square, |p, &k| p.clip(k).into_owned())
             };
             let covered = if inside { area } else { on.area() };
             if covered <= 0.0 {

@@ -1,6 +1,8 @@
 //! Convex polygons on the film carrying a chart's homogeneous (U, V, W): Sutherland–Hodgman
 //! clipping against half-planes in (U, V, W), bands of u or v, and shoelace areas.
 
+use std::borrow::Cow;
+
 /// Vertices a clipped polygon may hold: a texel's piece is the square cell cut by the domain
 /// (at most 4 edges), one rectangle (4) and a mesh sub-triangle's diagonal (1), and no clip of
 /// a convex polygon against a half-plane adds more than one vertex.
@@ -41,8 +43,28 @@ impl Polygon {
 
     /// The part where k . (U, V, W) >= 0. A vertex on the line is kept once and no
     /// crossing is made there, so clips against lines through vertices add no duplicates.
-    pub(super) fn clip(&self, k: [f64; 3]) -> Polygon {
+    /// Borrowed where the part is the polygon itself or nothing, as the cut would make it.
+    pub(super) fn clip(&self, k: [f64; 3]) -> Cow<'_, Polygon> {
         let side = |p: &[f64; 5]| k[0] * p[2] + k[1] * p[3] + k[2] * p[4];
+        // no vertex on the far side: every one is kept and none is made; none on the near
+        // side and fewer than 3 on the line: too few are kept for an area
+        let (mut near, mut on, mut far) = (false, 0, false);
+        for p in &self.v[..self.n] {
+            let s = side(p);
+            if s > 0.0 {
+                near = true;
+            } else if s == 0.0 {
+                on += 1;
+            } else {
+                far = true;
+            }
+        }
+        if self.n < 3 || (!near && on < 3) {
+            return Cow::Borrowed(&Polygon::EMPTY);
+        }
+        if !far {
+            return Cow::Borrowed(self);
+        }
         let mut out = Polygon::EMPTY;
         for i in 0..self.n {
             let (a, b) = (self.v[i], self.v[(i + 1) % self.n]);
@@ -58,15 +80,18 @@ impl Polygon {
         if out.n < 3 {
             out.n = 0;
         }
-        out
+        Cow::Owned(out)
     }
 
     /// The part with lo <= u <= hi (`axis` 0) or lo <= v <= hi (`axis` 1).
-    pub(super) fn band(&self, axis: usize, lo: f64, hi: f64) -> Polygon {
+    pub(super) fn band(&self, axis: usize, lo: f64, hi: f64) -> Cow<'_, Polygon> {
         let (mut above, mut below) = ([0.0; 3], [0.0; 3]);
         (above[axis], above[2]) = (1.0, -lo);
         (below[axis], below[2]) = (-1.0, hi);
-        self.clip(above).clip(below)
+        match self.clip(above) {
+            Cow::Borrowed(p) => p.clip(below),
+            Cow::Owned(p) => Cow::Owned(p.clip(below).into_owned()),
+        }
     }
 
     /// Film area (pixels^2), by the shoelace formula.
