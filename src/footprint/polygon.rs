@@ -94,6 +94,57 @@ impl Polygon {
         }
     }
 
+    /// The parts with u <= at and u >= at (`axis` 0; v for 1), cut in one pass over the
+    /// vertices: a vertex on the line goes to both, a crossing is made once for both. Each is
+    /// the polygon itself where it lies on that side, nothing where it lies on the other, or
+    /// else cut into `lo` or `hi` (so that no polygon is moved).
+    pub(super) fn split<'a>(
+        &'a self,
+        axis: usize,
+        at: f64,
+        lo: &'a mut Polygon,
+        hi: &'a mut Polygon,
+    ) -> (&'a Polygon, &'a Polygon) {
+        let side = |p: &[f64; 5]| p[2 + axis] - at * p[4];
+        let (mut below, mut above) = (false, false);
+        for p in &self.v[..self.n] {
+            let s = side(p);
+            below |= s < 0.0;
+            above |= s > 0.0;
+        }
+        const EMPTY: &Polygon = &Polygon::EMPTY;
+        match (below, above) {
+            _ if self.n < 3 => return (EMPTY, EMPTY),
+            (false, false) => return (EMPTY, EMPTY),
+            (true, false) => return (self, EMPTY),
+            (false, true) => return (EMPTY, self),
+            (true, true) => {}
+        }
+        (lo.n, hi.n) = (0, 0);
+        for i in 0..self.n {
+            let (a, b) = (self.v[i], self.v[(i + 1) % self.n]);
+            let (da, db) = (side(&a), side(&b));
+            if da <= 0.0 {
+                lo.push(a);
+            }
+            if da >= 0.0 {
+                hi.push(a);
+            }
+            if (da > 0.0 && db < 0.0) || (da < 0.0 && db > 0.0) {
+                let t = da / (da - db);
+                let x = std::array::from_fn(|j| a[j] + t * (b[j] - a[j]));
+                lo.push(x);
+                hi.push(x);
+            }
+        }
+        for p in [&mut *lo, &mut *hi] {
+            if p.n < 3 {
+                p.n = 0;
+            }
+        }
+        (lo, hi)
+    }
+
     /// Film area (pixels^2), by the shoelace formula.
     pub(super) fn area(&self) -> f64 {
         let mut twice = 0.0;

@@ -87,7 +87,8 @@ fn cell_rect(x: u32, y: u32, w: u32, h: u32) -> [f64; 4] {
 }
 
 /// Calls `leaf(texel, area)` for the leaves under `node` (covering `rect`) that `poly` (inside
-/// `rect`) overlaps.
+/// `rect`) overlaps: each inner node's piece is cut at its midlines into its children's (where
+/// it lies within one child, it goes down whole).
 fn descend(
     tree: &Quadtree,
     node: usize,
@@ -100,16 +101,18 @@ fn descend(
         Node::Inner(first) => {
             let [u0, v0, u1, v1] = rect;
             let (um, vm) = (0.5 * (u0 + u1), 0.5 * (v0 + v1));
-            for (y, (lo, hi)) in [(v0, vm), (vm, v1)].into_iter().enumerate() {
-                let band = poly.band(1, lo, hi);
+            let mut cuts = [Polygon::EMPTY; 4];
+            let [below, above, left_cut, right_cut] = &mut cuts;
+            let (lower, upper) = poly.split(1, vm, below, above);
+            for (y, (band, lo, hi)) in [(lower, v0, vm), (upper, vm, v1)].into_iter().enumerate() {
                 if band.n < 3 {
                     continue;
                 }
-                for (x, (l, r)) in [(u0, um), (um, u1)].into_iter().enumerate() {
-                    let piece = band.band(0, l, r);
+                let (left, right) = band.split(0, um, left_cut, right_cut);
+                for (x, (piece, l, r)) in [(left, u0, um), (right, um, u1)].into_iter().enumerate()
+                {
                     if piece.n >= 3 {
-                        let child = [l, lo, r, hi];
-                        descend(tree, first + x + 2 * y, child, &piece, leaf);
+                        descend(tree, first + x + 2 * y, [l, lo, r, hi], piece, leaf);
                     }
                 }
             }
