@@ -143,7 +143,7 @@ pub enum Wavefront {
 /// Photons a wavefront vertex stands for where no vertex budget is given: glass_ball's
 /// 2M photons buy 15,625 vertices, whose light pass takes 0.35 s on 2 cores (caustic-pixel
 /// relMSE 0.011 at 160x120, against 0.048 from its 2M adaptive photons in 1.1 s).
-pub const PHOTONS_PER_VERTEX: u64 = 128;
+pub const PHOTONS_PER_VERTEX: u64 = 64;
 /// Wavefront vertices per specular triangle the default (`Wavefront::Auto`) asks for: a
 /// coarser grid cannot follow the folds a smooth-shaded mesh draws at its edges (on pool,
 /// 37,632 triangles, 65k vertices leave a caustic-pixel relMSE of 0.53 where 4M photons

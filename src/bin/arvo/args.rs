@@ -91,8 +91,8 @@ pub struct AdaptiveArgs {
     #[arg(long)]
     pub no_wavefront: bool,
     /// Vertex budget of the wavefronts: half go to the base grids, and splits where vertices
-    /// disagree or the landing map bends add what they need, 3 levels at most (implies
-    /// --wavefront; default one per 128 photons, 1024 to 16 Mi).
+    /// disagree or the landing map bends add what they need, 2 levels at most (implies
+    /// --wavefront; default one per 64 photons, 1024 to 16 Mi).
     #[arg(long, value_name = "N", conflicts_with = "no_wavefront")]
     pub wavefront_vertices: Option<u64>,
 }

@@ -28,8 +28,10 @@ use trace::{ABSORBED, CAPPED, DROPPED, ESCAPED, LOSSES, Landing, PRUNED, Tracer,
 
 /// Rows of base cells traced and deposited together (one parallel step each).
 const BAND: u64 = 16;
-/// Levels a triangle of the base grid is split down to where its vertices disagree.
-pub const MAX_LEVELS: u32 = 3;
+/// Levels a triangle of the base grid is split down to where its vertices disagree. At equal
+/// time a finer base grid beats deeper splits: glass_ball's caustic relMSE at 0.7 s was
+/// 0.0044 with 2 levels (94k vertices traced) against 0.0076 with 3 (74k, a coarser grid).
+pub const MAX_LEVELS: u32 = 2;
 /// Share of a triangle's flux its vertices may disagree on (branches not all three have)
 /// before it is split: smaller disagreements (faint branches crossing the pruning threshold
 /// or a boundary) go to points at once.

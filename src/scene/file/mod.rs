@@ -123,7 +123,7 @@ pub struct LightmapFile {
     /// Caustic wavefronts instead of random photons for the lights they cover (default:
     /// where they resolve the specular geometry).
     pub wavefront: Option<bool>,
-    /// Vertex budget of the wavefronts (implies `wavefront`; default: one per 128 photons).
+    /// Vertex budget of the wavefronts (implies `wavefront`; default: one per 64 photons).
     pub wavefront_vertices: Option<u64>,
 }
 
