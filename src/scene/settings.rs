@@ -141,8 +141,8 @@ pub enum Wavefront {
 }
 
 /// Photons a wavefront vertex stands for where no vertex budget is given: glass_ball's
-/// 2M photons buy 15,625 vertices, whose light pass takes 0.35 s on 2 cores (caustic-pixel
-/// relMSE 0.011 at 160x120, against 0.048 from its 2M adaptive photons in 1.1 s).
+/// 2M photons buy 31,250 vertices, whose caustic light pass takes 0.36 s on 2 cores
+/// (caustic-pixel relMSE 0.0080 at 160x120, against 0.037 from 2.56M adaptive photons in 1.0 s).
 pub const PHOTONS_PER_VERTEX: u64 = 64;
 /// Wavefront vertices per specular triangle the default (`Wavefront::Auto`) asks for: a
 /// coarser grid cannot follow the folds a smooth-shaded mesh draws at its edges (on pool,
