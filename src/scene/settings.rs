@@ -147,8 +147,9 @@ pub const PHOTONS_PER_VERTEX: u64 = 64;
 /// Wavefront vertices per specular triangle the default (`Wavefront::Auto`) asks for: a
 /// coarser grid cannot follow the folds a smooth-shaded mesh draws at its edges (on pool,
 /// 37,632 triangles, 65k vertices leave a caustic-pixel relMSE of 0.53 where 4M photons
-/// leave 0.039).
-pub const VERTICES_PER_TRIANGLE: u64 = 16;
+/// leave 0.039; pool's pane at 2,496 triangles, 25 vertices each, 0.108 in 1.3 s where its
+/// 4M photons into fixed texels leave 0.0058 in 1.9 s).
+pub const VERTICES_PER_TRIANGLE: u64 = 32;
 /// Fewest and most wavefront vertices a run may ask for.
 pub const WAVEFRONT_VERTICES: std::ops::RangeInclusive<u64> = 16..=(1 << 32);
 /// Fewest and most vertices the photon count buys where no budget is given.

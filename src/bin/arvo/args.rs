@@ -84,7 +84,7 @@ pub struct AdaptiveArgs {
     /// Caustic wavefronts instead of random photons for every point, spot and directional
     /// light they can cover (deterministic beams, no noise), as `[lightmap] wavefront = true`.
     /// Without it or --no-wavefront they stand in where their grids resolve the specular
-    /// geometry: no specular distance field, and 16 vertices or more per specular triangle.
+    /// geometry: no specular distance field, and 32 vertices or more per specular triangle.
     #[arg(long, conflicts_with = "no_wavefront")]
     pub wavefront: bool,
     /// Random photons for every light, as `[lightmap] wavefront = false`.
