@@ -9,13 +9,15 @@ use std::time::Instant;
 
 /// Photons of the light-pass probe.
 const PROBE_PHOTONS: u64 = 1 << 15;
-/// The eye-pass probes render an image `PROBE_STEP` times smaller each way...
+/// The eye-pass probes render every `PROBE_STEP`-th pixel each way of the image itself (a
+/// coarser image would see up to `PROBE_STEP`^2 more texels in each pixel's footprint)...
 const PROBE_STEP: u32 = 8;
 /// ... at no more samples per pixel than this (scenes without area lights).
 const PROBE_SPP: u32 = 4;
-/// Shortest budget (s) that tries wavefronts where the photon count buys them: their fewest
-/// vertices and the probe that measures them take about 0.5 s on glass_ball.
-const WAVEFRONT_SECONDS: f64 = 1.5;
+/// Shortest budget (s) that tries wavefronts where the photon count buys them: at 1 s,
+/// glass_ball's caustic pixels at 160x120 reach relMSE 0.0105 with them, where a threshold of
+/// 1.5 s left photons at 0.128.
+const WAVEFRONT_SECONDS: f64 = 0.75;
 /// Share of the time left that the eye pass may take while the light pass runs too.
 const EYE_SHARE: f64 = 0.5;
 
@@ -97,16 +99,22 @@ pub fn choose(
         Some(i) => c.irradiance().with_indirect(i.lighting.irradiance()),
         None => c.irradiance(),
     });
-    // eye probes: a much coarser image of the same view; seconds per pixel at (spp, light
+    // eye probes: a lattice of the image's own pixels; seconds per pixel at (spp, light
     // samples per pixel)
     let (pw, ph) = (width.div_ceil(PROBE_STEP), height.div_ceil(PROBE_STEP));
     let area = scene.lights.iter().any(|l| l.is_area()) && settings.light_samples > 1;
+    let lattice: Vec<(u32, u32)> = (0..ph)
+        .flat_map(|j| (0..pw).map(move |i| (i, j)))
+        .map(|(i, j)| {
+            let at = |k: u32, n: u32| (k * PROBE_STEP + PROBE_STEP / 2).min(n - 1);
+            (at(i, width), at(j, height))
+        })
+        .collect();
     let mut probe = |spp: u32, light_samples: u32| {
-        (scene.settings.width, scene.settings.height) = (pw, ph);
         (scene.settings.spp, scene.settings.light_samples) = (spp, light_samples);
         let t = Instant::now();
-        crate::eye_pass::render(scene, irradiance.as_ref(), &|| {});
-        t.elapsed().as_secs_f64().max(1e-6) / (pw as f64 * ph as f64)
+        crate::eye_pass::pixels(scene, irradiance.as_ref(), &lattice);
+        t.elapsed().as_secs_f64().max(1e-6) / lattice.len() as f64
     };
     // per pixel: spp camera samples and max(spp, light samples) shadow rays per area light
     let (camera, shadow) = if area {

@@ -43,6 +43,15 @@ pub fn render(
     )
 }
 
+/// The pixels `at` of the image `render` would make (in parallel, in their order): what a
+/// time budget's probe times, at the image's own resolution, so that each pixel covers as
+/// many texels as it will.
+pub fn pixels(scene: &Scene, lighting: Option<&Irradiance>, at: &[(u32, u32)]) -> Vec<Vec3A> {
+    use rayon::prelude::*;
+    let eye = EyePass { scene, lighting };
+    at.par_iter().map(|&(x, y)| eye.pixel(x, y)).collect()
+}
+
 /// The film cell a camera sample is jittered in (film coordinates), the sample's film point
 /// and its lens sample.
 struct Stratum {
