@@ -230,8 +230,9 @@ fn a_ball_lens_under_a_parallel_beam_lands_the_flux_meridional_optics_predicts()
     // refracted exit (1 - R) at every internal hit. Each exit going down lands at radius
     // |x| on the floor, of which `on_floor` is on the 2 x 2 m quad; the flux is
     // E 2 pi b db times the branch weight, summed over 400k steps of the entry angle.
-    // The floor's caustic flux from wavefronts must agree to 1e-3. Measured: 3.0e-4 at 2^18
-    // vertices, 6.2e-4 at 2^16 (the ball's rim, where the beams are split, sets it).
+    // The floor's caustic flux from wavefronts must agree to 1e-3. Measured: 2.4e-4 at 2^18
+    // vertices (with 3 split levels 3.0e-4, and 6.2e-4 at 2^16; the ball's rim, where the
+    // beams are split, sets it).
     let n = 1.5f64;
     let (radius, centre) = (0.3f64, 0.8f64);
     let text = floor_scene(
