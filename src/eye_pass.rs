@@ -335,9 +335,9 @@ impl EyePass<'_> {
 /// patch): bilinear on its own coarse texels, across adaptive refinement boundaries too.
 #[inline]
 fn indirect(lighting: &Irradiance, local: u32, (patch, u, v): (usize, f32, f32)) -> Vec3A {
-    lighting.indirect().map_or(Vec3A::ZERO, |i| {
-        i.layout().smooth(i.texels(), patch, local, u, v)
-    })
+    lighting
+        .indirect()
+        .map_or(Vec3A::ZERO, |i| i.smooth(patch, local, u, v))
 }
 
 /// A secondary ray from `p`, offset toward the side of `side_normal`.

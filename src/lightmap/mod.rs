@@ -57,6 +57,8 @@ pub struct Irradiance {
     layout: Arc<Layout>,
     texels: Vec<Vec3A>,
     indirect: Option<Box<Irradiance>>,
+    /// Per patch, what the smooth filter reads at its trees' corners (indirect parts only).
+    corners: Vec<Option<quadtree::SmoothCorners>>,
 }
 
 impl Irradiance {
@@ -67,14 +69,31 @@ impl Irradiance {
             layout,
             texels,
             indirect: None,
+            corners: Vec::new(),
         }
     }
 
     /// This irradiance with `indirect` (on a layout of the same patches) added at every point.
-    pub fn with_indirect(self, indirect: Irradiance) -> Self {
+    pub fn with_indirect(self, mut indirect: Irradiance) -> Self {
+        indirect.corners = (indirect.layout.patches.iter())
+            .map(|p| {
+                let tree = p.tree.as_ref()?;
+                tree.smooth_corners(&indirect.texels[p.first..p.first + tree.leaves()])
+            })
+            .collect();
         Irradiance {
             indirect: Some(Box::new(indirect)),
             ..self
+        }
+    }
+
+    /// The smooth (indirect light's) reading at (u, v) of `patch` (`local`: the triangle
+    /// within a mesh patch): `Layout::smooth`, its trees' corners read from a table.
+    #[inline]
+    pub fn smooth(&self, patch: usize, local: u32, u: f32, v: f32) -> Vec3A {
+        match self.corners.is_empty() {
+            true => self.layout.smooth(&self.texels, patch, local, u, v),
+            false => (self.layout).smooth_with(&self.texels, &self.corners, patch, local, (u, v)),
         }
     }
 

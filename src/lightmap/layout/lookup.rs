@@ -3,7 +3,7 @@
 use super::{Layout, Mapping, face_axes};
 use crate::accel::{NO_PATCH, PrimInfo};
 use crate::geometry::{Quad, Shape};
-use crate::lightmap::quadtree::{Edge, Quadtree};
+use crate::lightmap::quadtree::{Edge, Quadtree, SmoothCorners};
 use crate::sampling::to_frame;
 use glam::Vec3A;
 
@@ -146,6 +146,30 @@ impl Layout {
     #[inline]
     pub fn smooth(&self, field: &[Vec3A], patch: usize, local: u32, u: f32, v: f32) -> Vec3A {
         self.interpolated(field, patch, local, (u, v), Edge::Extend, Quadtree::smooth)
+    }
+
+    /// `smooth`, reading a tree's corners from `corners` (one entry per patch, from
+    /// `Quadtree::smooth_corners` on this field) where it holds them: the same values.
+    #[inline]
+    pub fn smooth_with(
+        &self,
+        field: &[Vec3A],
+        corners: &[Option<SmoothCorners>],
+        patch: usize,
+        local: u32,
+        (u, v): (f32, f32),
+    ) -> Vec3A {
+        self.interpolated(
+            field,
+            patch,
+            local,
+            (u, v),
+            Edge::Extend,
+            |t, f, u, v| match &corners[patch] {
+                Some(c) => t.smooth_with(f, c, u, v),
+                None => t.smooth(f, u, v),
+            },
+        )
     }
 
     /// Bilinear between texel centres with `edge`'s rule at the patch's edges, adaptive

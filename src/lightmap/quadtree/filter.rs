@@ -15,7 +15,7 @@ impl Quadtree {
     #[inline]
     pub fn filtered(&self, field: &[Vec3A], u: f32, v: f32) -> Vec3A {
         let own = self.descend(u, v);
-        self.bilinear(field, u, v, own, Edge::Clamp, |cu, cv| {
+        self.bilinear(field, u, v, own, Edge::Clamp, |_, _, cu, cv| {
             let (slot, d) = self.descend(cu, cv);
             self.leaf_value(field, if d == own.1 { slot } else { own.0 })
         })
@@ -34,11 +34,54 @@ impl Quadtree {
 
     /// `smooth` at (u, v) with the leaf `own` holding it (and its level) found.
     fn smooth_from(&self, field: &[Vec3A], u: f32, v: f32, own: (usize, u32)) -> Vec3A {
-        self.bilinear(field, u, v, own, Edge::Extend, |cu, cv| {
-            match self.descend_to(cu, cv, own.1) {
-                (slot, d) if d < own.1 => self.smooth_from(field, cu, cv, (slot, d)),
-                (slot, _) => self.mean(field, slot),
-            }
+        self.bilinear(field, u, v, own, Edge::Extend, |_, _, cu, cv| {
+            self.smooth_corner(field, cu, cv, own.1)
+        })
+    }
+
+    /// What `smooth` reads at the centre (cu, cv) of a cell of level `depth`'s virtual grid:
+    /// the mean of the finer leaves there, or a coarser leaf's own interpolation.
+    fn smooth_corner(&self, field: &[Vec3A], cu: f32, cv: f32, depth: u32) -> Vec3A {
+        match self.descend_to(cu, cv, depth) {
+            (slot, d) if d < depth => self.smooth_from(field, cu, cv, (slot, d)),
+            (slot, _) => self.mean(field, slot),
+        }
+    }
+
+    /// Every value `smooth` reads at the corners of its bilinear on `field` (each level's
+    /// virtual grid centres, down to the deepest leaves), or None where that would be more
+    /// than `CORNERS_PER_LEAF` values a leaf (at least `MIN_CORNERS`, at most `MAX_CORNERS`).
+    pub fn smooth_corners(&self, field: &[Vec3A]) -> Option<SmoothCorners> {
+        let deepest = self.leaf_cells().iter().map(|c| c.depth).max().unwrap_or(0);
+        let cells = |d: u32| ((self.w as usize) << d) * ((self.h as usize) << d);
+        let most = (CORNERS_PER_LEAF * self.leaves()).clamp(MIN_CORNERS, MAX_CORNERS);
+        if (0..=deepest).map(cells).sum::<usize>() > most {
+            return None;
+        }
+        let levels = (0..=deepest)
+            .map(|d| {
+                let (nw, nh) = (self.w << d, self.h << d);
+                (0..nw * nh)
+                    .map(|k| {
+                        let (x, y) = (k % nw, k / nw);
+                        let (cu, cv) = ((x as f32 + 0.5) / nw as f32, (y as f32 + 0.5) / nh as f32);
+                        self.smooth_corner(field, cu, cv, d)
+                    })
+                    .collect()
+            })
+            .collect();
+        Some(SmoothCorners(levels))
+    }
+
+    /// `smooth` on the field whose corner values `corners` holds: the same value, with one
+    /// descent (the own leaf's) instead of one per corner and those corners' own.
+    #[inline]
+    pub fn smooth_with(&self, field: &[Vec3A], corners: &SmoothCorners, u: f32, v: f32) -> Vec3A {
+        let own = self.descend(u, v);
+        let level = &corners.0[own.1 as usize];
+        let nw = self.w << own.1;
+        self.bilinear(field, u, v, own, Edge::Extend, |x, y, _, _| {
+            level[(y * nw + x) as usize]
         })
     }
 
@@ -75,7 +118,7 @@ impl Quadtree {
             };
             let (ox, oy) = self.level_cell(u, v, own.1);
             last = Some((ox, oy, own));
-            *out = self.bilinear(field, u, v, own, Edge::Clamp, |cu, cv| {
+            *out = self.bilinear(field, u, v, own, Edge::Clamp, |_, _, cu, cv| {
                 let found = match seen[..known].iter().find(|s| s.0 == (cu, cv)) {
                     Some((_, found)) => *found,
                     None => {
@@ -100,8 +143,9 @@ impl Quadtree {
     }
 
     /// Bilinear at (u, v) between the centres of the virtual grid at the level of its own
-    /// leaf `(own, depth)`, `corner(u, v)` giving the value at another centre; `edge` says
-    /// what happens beyond the outermost centres.
+    /// leaf `(own, depth)`, `corner(x, y, u, v)` giving the value at another centre (its
+    /// indices on that grid and its coordinates); `edge` says what happens beyond the
+    /// outermost centres.
     #[inline(always)]
     fn bilinear(
         &self,
@@ -110,7 +154,7 @@ impl Quadtree {
         v: f32,
         (own, depth): (usize, u32),
         edge: Edge,
-        mut corner: impl FnMut(f32, f32) -> Vec3A,
+        mut corner: impl FnMut(u32, u32, f32, f32) -> Vec3A,
     ) -> Vec3A {
         let (nw, nh) = (self.w << depth, self.h << depth);
         let ((x0, x1, tx), (y0, y1, ty)) = (edge.centres(u, nw), edge.centres(v, nh));
@@ -120,13 +164,31 @@ impl Quadtree {
             if (x, y) == (ox, oy) {
                 return self.leaf_value(field, own);
             }
-            corner((x as f32 + 0.5) / nw as f32, (y as f32 + 0.5) / nh as f32)
+            corner(
+                x,
+                y,
+                (x as f32 + 0.5) / nw as f32,
+                (y as f32 + 0.5) / nh as f32,
+            )
         };
         let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;
         let bottom = at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx;
         edge.finish(top * (1.0 - ty) + bottom * ty)
     }
 }
+
+/// Corner values a tree's leaf may cost in `Quadtree::smooth_corners` (an indirect tree of
+/// 342 leaves 6 levels deep needs 96 a leaf: 32,766 values, 0.5 MB)...
+const CORNERS_PER_LEAF: usize = 128;
+/// ... but a small tree may take this many ...
+const MIN_CORNERS: usize = 1 << 16;
+/// ... and no tree more than this many (16 MB).
+const MAX_CORNERS: usize = 1 << 20;
+
+/// The values a tree's smooth filter reads at its corners, level by level (row-major on each
+/// level's virtual grid), for one field (`Quadtree::smooth_corners`).
+#[derive(Clone, Debug)]
+pub struct SmoothCorners(Vec<Vec<Vec3A>>);
 
 /// What bilinear interpolation between cell centres does beyond the outermost centres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -227,5 +289,35 @@ mod tests {
         // leaf's slope
         assert!(worst < 1e-5, "smooth misses the linear field by {worst}");
         assert!(worst_filtered > 0.1, "{worst_filtered}");
+    }
+
+    #[test]
+    fn smooth_corners_read_what_the_smooth_filter_reads() {
+        // leaves of depths 0 to 3, a field that is far from linear: every reading through the
+        // table is the recursive filter's, to the bit
+        let t = Quadtree::from_splits(3, 2, |c| {
+            c.depth < 3 && (c.x * 7 + c.y * 3 + c.depth) % 4 != 1
+        });
+        let field: Vec<Vec3A> = (0..t.leaves())
+            .map(|i| Vec3A::new((i * 37 % 11) as f32, (i * i % 7) as f32 + 0.5, i as f32))
+            .collect();
+        let corners = t
+            .smooth_corners(&field)
+            .expect("a small tree's corners fit");
+        assert!(t.leaf_cells().iter().any(|c| c.depth == 3));
+        for i in 0..=60 {
+            for k in 0..=60 {
+                let (u, v) = (i as f32 / 60.0, k as f32 / 60.0);
+                let (want, got) = (
+                    t.smooth(&field, u, v),
+                    t.smooth_with(&field, &corners, u, v),
+                );
+                assert_eq!(
+                    want.to_array().map(f32::to_bits),
+                    got.to_array().map(f32::to_bits),
+                    "({u}, {v})"
+                );
+            }
+        }
     }
 }

@@ -4,7 +4,7 @@
 
 mod filter;
 
-pub use filter::Edge;
+pub use filter::{Edge, SmoothCorners};
 
 /// Flag of a node that is a leaf (its low bits: the leaf's texel index).
 const LEAF: u32 = 1 << 31;
