@@ -122,7 +122,7 @@ fn the_eye_pass_adds_the_indirect_light_at_every_diffuse_hit() {
                 .layout()
                 .coords(shape, &hit.sh.info, hit.sh.local_p, hit.front)
                 .unwrap();
-            let want = a as f64 / PI * e.layout().smooth(e.texels(), patch, 0, u, v).x as f64;
+            let want = a as f64 / PI * e.smooth(patch, 0, u, v).x as f64;
             let i = (y * 8 + x) as usize;
             let got = (with.image.pixels[i].x - without.image.pixels[i].x) as f64;
             assert!(
@@ -255,7 +255,7 @@ fn adaptive_indirect_texels_keep_the_flux_and_follow_the_form_factor_integral_cl
         for i in 0..20 {
             for k in 0..20 {
                 let (u, v) = ((i as f32 + 0.5) / 20.0, 0.1 + 0.9 * (k as f32 + 0.5) / 20.0);
-                let got = layout.smooth(&e, wall, 0, u, v).x as f64;
+                let got = layout.smooth(&e, &[], wall, 0, (u, v)).x as f64;
                 let want = wall_irradiance(2.0 * u as f64 - 1.0, 2.0 * v as f64);
                 sq += ((got - want) / want).powi(2);
             }

@@ -91,10 +91,7 @@ impl Irradiance {
     /// within a mesh patch): `Layout::smooth`, its trees' corners read from a table.
     #[inline]
     pub fn smooth(&self, patch: usize, local: u32, u: f32, v: f32) -> Vec3A {
-        match self.corners.is_empty() {
-            true => self.layout.smooth(&self.texels, patch, local, u, v),
-            false => (self.layout).smooth_with(&self.texels, &self.corners, patch, local, (u, v)),
-        }
+        (self.layout).smooth(&self.texels, &self.corners, patch, local, (u, v))
     }
 
     /// The indirect part, if any.

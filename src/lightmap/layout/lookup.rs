@@ -142,16 +142,11 @@ impl Layout {
 
     /// `filtered` for a field that is smooth everywhere (indirect light): extended linearly
     /// toward the patch's edges (`Edge::Extend`), and adaptive texels interpolated across
-    /// refinement boundaries too (`Quadtree::smooth`).
+    /// refinement boundaries too (`Quadtree::smooth`), a tree's corners read from `corners`
+    /// where it holds them (one entry per patch, from `Quadtree::smooth_corners` on this field;
+    /// the same values).
     #[inline]
-    pub fn smooth(&self, field: &[Vec3A], patch: usize, local: u32, u: f32, v: f32) -> Vec3A {
-        self.interpolated(field, patch, local, (u, v), Edge::Extend, Quadtree::smooth)
-    }
-
-    /// `smooth`, reading a tree's corners from `corners` (one entry per patch, from
-    /// `Quadtree::smooth_corners` on this field) where it holds them: the same values.
-    #[inline]
-    pub fn smooth_with(
+    pub fn smooth(
         &self,
         field: &[Vec3A],
         corners: &[Option<SmoothCorners>],
@@ -159,13 +154,14 @@ impl Layout {
         local: u32,
         (u, v): (f32, f32),
     ) -> Vec3A {
+        let table = corners.get(patch).and_then(Option::as_ref);
         self.interpolated(
             field,
             patch,
             local,
             (u, v),
             Edge::Extend,
-            |t, f, u, v| match &corners[patch] {
+            |t, f, u, v| match table {
                 Some(c) => t.smooth_with(f, c, u, v),
                 None => t.smooth(f, u, v),
             },

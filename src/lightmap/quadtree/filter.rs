@@ -52,7 +52,7 @@ impl Quadtree {
     /// virtual grid centres, down to the deepest leaves), or None where that would be more
     /// than `CORNERS_PER_LEAF` values a leaf (at least `MIN_CORNERS`, at most `MAX_CORNERS`).
     pub fn smooth_corners(&self, field: &[Vec3A]) -> Option<SmoothCorners> {
-        let deepest = self.leaf_cells().iter().map(|c| c.depth).max().unwrap_or(0);
+        let deepest = self.depth();
         let cells = |d: u32| ((self.w as usize) << d) * ((self.h as usize) << d);
         let most = (CORNERS_PER_LEAF * self.leaves()).clamp(MIN_CORNERS, MAX_CORNERS);
         if (0..=deepest).map(cells).sum::<usize>() > most {
