@@ -25,20 +25,16 @@ pub(super) struct Texels {
     counts: Vec<AtomicU32>,
 }
 
-/// `n` zeros as atomics, from zeroed memory: the system hands out untouched pages, so a
-/// run pays only for the texels its light reaches, not for the whole lightmap.
-fn zeroed_u64s(n: usize) -> Vec<AtomicU64> {
-    const { assert!(align_of::<AtomicU64>() == align_of::<u64>()) };
-    let mut v = std::mem::ManuallyDrop::new(vec![0u64; n]);
-    // SAFETY: AtomicU64 has the size, alignment and bit validity of u64
-    unsafe { Vec::from_raw_parts(v.as_mut_ptr().cast(), v.len(), v.capacity()) }
-}
-
-/// `zeroed_u64s` for counts.
-fn zeroed_u32s(n: usize) -> Vec<AtomicU32> {
-    const { assert!(align_of::<AtomicU32>() == align_of::<u32>()) };
-    let mut v = std::mem::ManuallyDrop::new(vec![0u32; n]);
-    // SAFETY: AtomicU32 has the size, alignment and bit validity of u32
+/// `n` zeros as `A`s (atomics of the integer `T`), from zeroed memory: the system hands out
+/// untouched pages, so a run pays only for the texels its light reaches, not for the whole
+/// lightmap.
+///
+/// # Safety
+/// `A` must have the bit validity of `T` (its size and alignment are checked).
+unsafe fn zeroed<T: Copy + Default, A>(n: usize) -> Vec<A> {
+    const { assert!(size_of::<A>() == size_of::<T>() && align_of::<A>() == align_of::<T>()) };
+    let mut v = std::mem::ManuallyDrop::new(vec![T::default(); n]);
+    // SAFETY: A has T's size and alignment (checked) and, by the caller, its bit validity
     unsafe { Vec::from_raw_parts(v.as_mut_ptr().cast(), v.len(), v.capacity()) }
 }
 
@@ -46,8 +42,9 @@ impl Texels {
     /// `texels` empty sums.
     pub(super) fn new(texels: usize) -> Self {
         Texels {
-            quanta: zeroed_u64s(texels * 3),
-            counts: zeroed_u32s(texels),
+            // SAFETY: AtomicU64 and AtomicU32 have the bit validity of u64 and u32
+            quanta: unsafe { zeroed::<u64, AtomicU64>(texels * 3) },
+            counts: unsafe { zeroed::<u32, AtomicU32>(texels) },
         }
     }
 
