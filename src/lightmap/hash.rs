@@ -2,14 +2,25 @@
 
 use super::Layout;
 
+/// FNV-1a's 64-bit offset basis: the sum of nothing.
+pub(super) const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+/// FNV-1a's 64-bit prime.
+pub(super) const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
+
+/// FNV-1a's sum `sum` with `bytes` fed.
+#[inline]
+pub(super) fn fnv1a(sum: u64, bytes: &[u8]) -> u64 {
+    bytes
+        .iter()
+        .fold(sum, |h, &b| (h ^ b as u64).wrapping_mul(FNV_PRIME))
+}
+
 /// FNV-1a over the text of what a lightmap depends on.
 pub struct SceneHash(u64);
 
 impl std::fmt::Write for SceneHash {
     fn write_str(&mut self, s: &str) -> std::fmt::Result {
-        for b in s.bytes() {
-            self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
-        }
+        self.0 = fnv1a(self.0, s.as_bytes());
         Ok(())
     }
 }
@@ -17,7 +28,7 @@ impl std::fmt::Write for SceneHash {
 impl SceneHash {
     /// The hash of nothing yet.
     pub fn new() -> Self {
-        SceneHash(0xcbf2_9ce4_8422_2325)
+        SceneHash(FNV_OFFSET)
     }
 
     /// Feeds the text of `item` (its `Debug` or `Display` form, as formatted).

@@ -6,15 +6,13 @@
 
 use super::PatchMeta;
 use crate::lightmap::Lightmap;
+use crate::lightmap::hash::{FNV_OFFSET, FNV_PRIME, fnv1a};
 use glam::Vec3A;
 
 /// Name of the file record's attribute.
 pub const FILE_RECORD: &str = "arvo";
 /// Name of a patch record's attribute.
 pub const PATCH_RECORD: &str = "arvo.patch";
-
-/// FNV-1a's 64-bit prime.
-const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
 
 /// `FNV_PRIME` to the power `n` (mod 2^64): what `n` zero bytes multiply the sum by.
 const fn fnv_prime_power(n: u32) -> u64 {
@@ -33,14 +31,12 @@ pub struct Checksum(u64);
 impl Checksum {
     /// The checksum of nothing yet.
     pub fn new() -> Self {
-        Checksum(0xcbf2_9ce4_8422_2325)
+        Checksum(FNV_OFFSET)
     }
 
     /// Feeds `bytes`.
     pub fn add(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ b as u64).wrapping_mul(FNV_PRIME);
-        }
+        self.0 = fnv1a(self.0, bytes);
     }
 
     /// Feeds the little-endian bytes of `x` (`N` of them): where they are all zero, as one
