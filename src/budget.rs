@@ -2,7 +2,7 @@
 //! wall-clock time, chosen from the rates short probes measure on the scene itself. The
 //! choice is printed, so the same image can be made again with `--photons` and `--spp`.
 
-use crate::light_pass::{self, LightPassOptions, pilot_photons};
+use crate::light_pass::{self, LightPassOptions, indirect_photons, pilot_photons};
 use crate::render::{Silent, shoot, shoot_indirect};
 use crate::scene::{DEFAULT_VERTICES, PHOTONS_PER_VERTEX, Scene, Wavefront};
 use std::time::Instant;
@@ -220,13 +220,16 @@ fn probe_light(
 /// Photons a light pass of `photons` traces: both populations where the scene has indirect
 /// light, and adaptive lightmaps' pilots.
 fn traced(scene: &Scene, photons: u64) -> u64 {
-    let one = photons
-        + match scene.light.adaptive {
-            Some(_) => pilot_photons(photons),
+    let with_pilot = |photons: u64| {
+        photons
+            + match scene.light.adaptive {
+                Some(_) => pilot_photons(photons),
+                None => 0,
+            }
+    };
+    with_pilot(photons)
+        + match scene.indirect_layout {
+            Some(_) => with_pilot(indirect_photons(scene, photons)),
             None => 0,
-        };
-    match scene.indirect_layout {
-        Some(_) => 2 * one,
-        None => one,
-    }
+        }
 }

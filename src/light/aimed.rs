@@ -2,6 +2,7 @@
 //! and area lights, discs across the beam for directional lights. The light pass's emission.
 
 use super::Light;
+use super::directions::{Directions, Piece};
 use crate::accel::{Motion, PrimInfo};
 use crate::geometry::{Plane, Quad, Shape, Sphere, offset_origin};
 use crate::sampling::{to_frame, uniform_sphere};
@@ -10,30 +11,49 @@ use obvhs::ray::Ray;
 use rand::{RngExt, rngs::SmallRng};
 use std::f64::consts::PI;
 
+/// How a point or spot light aims its photons, worked out once for all of them.
+#[derive(Clone, Debug)]
+pub enum Aim {
+    /// Into the union of its cones toward the targets.
+    Cones(Cones),
+    /// Into the live cells of the cube map around it (indirect photons, toward everything).
+    Directions(Directions),
+}
+
 impl Light {
-    /// A point or spot light's cones toward `targets` (the same for all its photons).
-    pub fn cones(&self, targets: &[Sphere]) -> Option<Cones> {
-        match *self {
-            Light::Point { position, .. } | Light::Spot { position, .. } => {
-                Some(Cones::new(position, targets))
-            }
-            _ => None,
-        }
+    /// A point or spot light's aim: its cones toward `targets`, or where `pieces` are given
+    /// the directions that can reach them (and, for a spot light, lie in its cone).
+    pub fn aim(&self, targets: &[Sphere], pieces: Option<&[Piece]>) -> Option<Aim> {
+        let (position, cone) = match *self {
+            Light::Point { position, .. } => (position, None),
+            Light::Spot {
+                position,
+                axis,
+                cutoff,
+                ..
+            } => (position, Some((axis, cutoff))),
+            _ => return None,
+        };
+        Some(match pieces {
+            Some(p) => Aim::Directions(Directions::new(position, p, cone)),
+            None => Aim::Cones(Cones::new(position, targets)),
+        })
     }
 
     /// A photon aimed at `targets` (directional: from upstream of `world`): its ray and flux
     /// estimate (W per channel), exact for the directions or area it was drawn from (a
     /// one-sample mixture over overlapping cones or discs). None when it carries nothing.
-    /// `cones`: a point or spot light's `Light::cones` toward `targets`, worked out once.
+    /// `aim`: a point or spot light's `Light::aim`, worked out once.
     pub fn aimed_photon(
         &self,
         targets: &[Sphere],
-        cones: Option<&Cones>,
+        aim: Option<&Aim>,
         world: &Sphere,
         rng: &mut SmallRng,
     ) -> Option<(Ray, [f64; 3])> {
-        let from = |position: Vec3A, rng: &mut SmallRng| match cones {
-            Some(c) => sample_among(|| c.0.iter().copied(), rng),
+        let from = |position: Vec3A, rng: &mut SmallRng| match aim {
+            Some(Aim::Cones(c)) => sample_among(|| c.0.iter().copied(), rng),
+            Some(Aim::Directions(d)) => d.sample(rng),
             None => sample_cones(position, targets, rng),
         };
         let scale = |v: Vec3A, k: f64| [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k];
@@ -210,8 +230,9 @@ impl Light {
     }
 
     /// A scale for the flux a light sends toward the targets (exact for point and directional
-    /// lights, a rough bound for the others); it sets the quantum and the light selection.
-    pub fn reference_flux(&self, targets: &[Sphere]) -> [f64; 3] {
+    /// lights, a rough bound for the others), or where a point or spot light's `aim` is
+    /// directions, into them; it sets the quantum and the light selection.
+    pub fn reference_flux(&self, targets: &[Sphere], aim: Option<&Aim>) -> [f64; 3] {
         let cones = |x: Vec3A| 2.0 * PI * targets.iter().map(|t| cone(x, t).1).sum::<f64>();
         let (v, k) = match *self {
             Light::Point {
@@ -222,7 +243,10 @@ impl Light {
                 position,
                 intensity,
                 ..
-            } => (intensity, cones(position)),
+            } => match aim {
+                Some(Aim::Directions(d)) => (intensity, d.solid_angle()),
+                _ => (intensity, cones(position)),
+            },
             Light::Directional { irradiance, .. } => (
                 irradiance,
                 PI * targets
@@ -280,22 +304,54 @@ pub fn specular_targets(
                         radius: 0.5 * (q.edge_u + q.edge_v).length(),
                     })
                 }
-                _ => part()
-                    .filter_map(|p| p.0.aabb())
-                    .reduce(|a, b| a.union(&b))
-                    .map(|b| match motions.iter().find(|(o, _)| *o == object) {
-                        Some((_, m)) => m.swept(&b),
-                        None => b,
-                    })
-                    .map(|b| Sphere {
-                        center: b.center(),
-                        radius: 0.5 * b.diagonal().length() * (1.0 + 1e-5),
-                    }),
+                _ => bounding_sphere(part().map(|p| &p.0), object, motions),
             };
             targets.extend(target);
         }
     }
     targets
+}
+
+/// What indirect photons aim at: a bound of every object (a static quad as itself, an
+/// infinite plane as its lightmap region `region`, anything else as the sphere around its
+/// primitives, over the whole shutter for moving objects).
+pub fn geometry_pieces(
+    prims: &[(Shape, PrimInfo)],
+    motions: &[(u32, Motion)],
+    region: impl Fn(&Plane) -> Quad,
+) -> Vec<Piece> {
+    crate::accel::object_runs(prims)
+        .filter_map(|run| {
+            let object = prims[run.start].1.object;
+            let moves = motions.iter().any(|(o, _)| *o == object);
+            match prims[run.start].0 {
+                Shape::Plane(p) => Some(Piece::Quad(region(&p))),
+                Shape::Quad(q) if run.len() == 1 && !moves => Some(Piece::Quad(q)),
+                _ => bounding_sphere(prims[run].iter().map(|p| &p.0), object, motions)
+                    .map(Piece::Ball),
+            }
+        })
+        .collect()
+}
+
+/// The sphere around the bounds of `shapes` (of object `object`), over the whole shutter
+/// where it moves; None where none is bounded.
+fn bounding_sphere<'a>(
+    shapes: impl Iterator<Item = &'a Shape>,
+    object: u32,
+    motions: &[(u32, Motion)],
+) -> Option<Sphere> {
+    shapes
+        .filter_map(|s| s.aabb())
+        .reduce(|a, b| a.union(&b))
+        .map(|b| match motions.iter().find(|(o, _)| *o == object) {
+            Some((_, m)) => m.swept(&b),
+            None => b,
+        })
+        .map(|b| Sphere {
+            center: b.center(),
+            radius: 0.5 * b.diagonal().length() * (1.0 + 1e-5),
+        })
 }
 
 /// Solid angle (sr) and `1 - cos` of the half-angle of the cone from `x` around `s`

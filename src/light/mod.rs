@@ -4,10 +4,12 @@
 //! A new kind of light is added here and nowhere else.
 
 mod aimed;
+mod directions;
 mod emission;
 mod incident;
 
-pub use aimed::{Cones, WavefrontPoint, specular_targets};
+pub use aimed::{Aim, Cones, WavefrontPoint, geometry_pieces, specular_targets};
+pub use directions::{Directions, Piece};
 
 use crate::geometry::{Quad, Sphere};
 use glam::Vec3A;

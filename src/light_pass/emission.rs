@@ -1,10 +1,12 @@
 //! How photons leave the lights: which light (by the flux it sends toward the specular
 //! objects, or toward all the geometry), and the flux quantum. Each light aims its own
-//! photons (`Light::aimed_photon`).
+//! photons (`Light::aimed_photon`): caustic ones into its cones toward the specular objects,
+//! indirect ones from a point or spot light into the directions that can reach some object
+//! (`light::Directions`), from other lights toward a sphere around all the geometry.
 
 use super::QUANTA_PER_REFERENCE;
 use crate::geometry::Sphere;
-use crate::light::Cones;
+use crate::light::Aim;
 use crate::scene::{Light, Scene};
 use glam::Vec3A;
 use obvhs::ray::Ray;
@@ -14,8 +16,8 @@ use rand::{RngExt, rngs::SmallRng};
 pub(super) struct Emission<'a> {
     lights: &'a [Light],
     targets: Vec<Sphere>,
-    /// Each point or spot light's cones toward the targets.
-    cones: Vec<Option<Cones>>,
+    /// Each point or spot light's aim.
+    aims: Vec<Option<Aim>>,
     /// Cumulative selection probabilities of the lights.
     cdf: Vec<f64>,
     /// Watts per quantum, per channel.
@@ -24,6 +26,9 @@ pub(super) struct Emission<'a> {
     world: Sphere,
     /// Photons carry wavelengths (some glass disperses).
     spectral: bool,
+    /// The reference flux of the lights' aims over that of their cones toward `targets`: of
+    /// the photons those cones would send, the share the aims keep (1 for caustic photons).
+    pub(super) share: f64,
 }
 
 impl<'a> Emission<'a> {
@@ -38,11 +43,19 @@ impl<'a> Emission<'a> {
         } else {
             vec![geometry_sphere(scene)]
         };
-        let reference: Vec<[f64; 3]> = scene
+        let pieces = (!aimed).then_some(scene.geometry.as_slice());
+        let aims: Vec<Option<Aim>> = scene
             .lights
             .iter()
-            .map(|l| l.reference_flux(&targets))
+            .map(|l| l.aim(&targets, pieces))
             .collect();
+        let reference: Vec<[f64; 3]> = (scene.lights.iter().zip(&aims))
+            .map(|(l, a)| l.reference_flux(&targets, a.as_ref()))
+            .collect();
+        let coned: f64 = (scene.lights.iter())
+            .map(|l| l.reference_flux(&targets, None).iter().sum::<f64>())
+            .sum();
+        let kept: f64 = reference.iter().flatten().sum();
         let total: [f64; 3] = std::array::from_fn(|c| reference.iter().map(|r| r[c]).sum());
         let weight: Vec<f64> = reference
             .iter()
@@ -69,7 +82,7 @@ impl<'a> Emission<'a> {
         });
         Emission {
             lights: &scene.lights,
-            cones: scene.lights.iter().map(|l| l.cones(&targets)).collect(),
+            aims,
             targets,
             cdf: cdf.collect(),
             quantum: total.map(|t| {
@@ -81,6 +94,11 @@ impl<'a> Emission<'a> {
             }),
             world,
             spectral: scene.spectral,
+            share: if coned > 0.0 {
+                (kept / coned).min(1.0)
+            } else {
+                1.0
+            },
         }
     }
 
@@ -107,7 +125,7 @@ impl<'a> Emission<'a> {
             return None;
         }
         let (ray, flux) =
-            self.lights[l].aimed_photon(&self.targets, self.cones[l].as_ref(), &self.world, rng)?;
+            self.lights[l].aimed_photon(&self.targets, self.aims[l].as_ref(), &self.world, rng)?;
         let (lambda, w) = crate::spectrum::sample(self.spectral, rng.random());
         let quanta: [u64; 3] = std::array::from_fn(|c| {
             super::ledger::quanta((flux[c] * w[c] as f64 / prob / self.quantum[c]).min(1e18))

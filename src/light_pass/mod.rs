@@ -93,6 +93,7 @@ pub fn run_indirect(
     let layout = scene.indirect_layout.as_ref()?;
     let opts = LightPassOptions {
         seed: opts.seed ^ INDIRECT_SALT,
+        photons: indirect_photons(scene, opts.photons),
         ..*opts
     };
     Some(
@@ -101,6 +102,16 @@ pub fn run_indirect(
             (lighting, ledger)
         }),
     )
+}
+
+/// Indirect photons a run of `photons` photons traces: of the photons the lights would send
+/// toward a sphere around all the geometry, the share headed where some object may be
+/// (`Emission::share`). Each carries the flux quantum it would have had, so the light that
+/// reaches the geometry keeps its noise, and the photons that would fly into empty space
+/// are not traced.
+pub fn indirect_photons(scene: &Scene, photons: u64) -> u64 {
+    let share = Emission::new(scene, false, |_| false).share;
+    ((photons as f64 * share).ceil() as u64).min(photons)
 }
 
 /// `opts`'s photons (caustic, or `indirect`) into `layout`'s texels, or into adaptive ones
@@ -141,6 +152,10 @@ fn shoot_fixed(
 /// Batches one photon population of `scene` (caustic, or `indirect`) traces for shard
 /// `shard` (the pilot's included).
 pub fn traced_batches(scene: &Scene, photons: u64, indirect: bool, shard: (u64, u64)) -> u64 {
+    let photons = match indirect {
+        true => indirect_photons(scene, photons),
+        false => photons,
+    };
     let mine = shard_batches(photons, shard);
     let pilot = match scene.light.adaptive {
         Some(_) => Sources::new(scene, indirect, photons)

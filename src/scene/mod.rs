@@ -24,6 +24,7 @@ pub use settings::{
 
 use crate::accel::Accel;
 use crate::geometry::Sphere;
+use crate::light::Piece;
 use crate::lightmap::Layout;
 use std::sync::Arc;
 
@@ -45,6 +46,8 @@ pub struct Scene {
     pub light: LightSettings,
     /// Bounding spheres of the specular objects: where the light pass aims its photons.
     pub targets: Vec<Sphere>,
+    /// A bound of every object: where the indirect photons of point and spot lights aim.
+    pub geometry: Vec<Piece>,
     /// The patches of every diffuse surface.
     pub layout: Arc<Layout>,
     /// The indirect light's texels (coarser), where the scene asks for indirect light.

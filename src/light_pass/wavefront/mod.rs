@@ -123,7 +123,7 @@ impl<'a> Wavefronts<'a> {
             .filter(|(_, l)| l.has_wavefront() && fits(l))
             .flat_map(|(i, l)| {
                 (0..targets.len()).map(move |t| {
-                    let f = l.reference_flux(std::slice::from_ref(&targets[t]));
+                    let f = l.reference_flux(std::slice::from_ref(&targets[t]), None);
                     (i, t, f.iter().cloned().fold(0.0, f64::max))
                 })
             })
