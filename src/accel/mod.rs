@@ -260,8 +260,9 @@ impl Accel {
     }
 
     /// The nearest hit of `ray` at shutter fraction `time` with its normals turned toward the
-    /// side the ray comes from.
-    #[inline]
+    /// side the ray comes from. (Always inlined: returned through memory, its 100 bytes were
+    /// read back in pieces other than those they were written in, and the loads stalled.)
+    #[inline(always)]
     pub fn arrive(&self, ray: &Ray, time: f32) -> Option<Arrival> {
         let hit = self.intersect(ray, time)?;
         let sh = self.surface(ray, &hit);

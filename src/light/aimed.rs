@@ -388,7 +388,7 @@ fn sample_cones(x: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec
 }
 
 /// `sample_cones` over the cones `cones` lists.
-fn sample_among<I: Iterator<Item = (Vec3A, f64)>>(
+fn sample_among<I: ExactSizeIterator<Item = (Vec3A, f64)>>(
     cones: impl Fn() -> I,
     rng: &mut SmallRng,
 ) -> Option<(Vec3A, f64)> {
@@ -414,7 +414,12 @@ fn sample_among<I: Iterator<Item = (Vec3A, f64)>>(
         ),
     )
     .normalize();
-    let m = covering(cones(), dir);
+    // one cone holds all it draws
+    let m = if cones().len() == 1 {
+        1
+    } else {
+        covering(cones(), dir)
+    };
     Some((dir, 2.0 * PI * total / m as f64))
 }
 

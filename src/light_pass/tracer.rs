@@ -109,7 +109,11 @@ impl Texels {
                 quanta.len() / 3,
             )
         };
-        lightmap.counts = self.counts.into_iter().map(AtomicU32::into_inner).collect();
+        let mut counts = std::mem::ManuallyDrop::new(self.counts);
+        // SAFETY: the threads are done; AtomicU32 has u32's size, alignment and bit validity
+        lightmap.counts = unsafe {
+            Vec::from_raw_parts(counts.as_mut_ptr().cast(), counts.len(), counts.capacity())
+        };
         lightmap
     }
 }
