@@ -2,7 +2,7 @@
 //! and area lights, discs across the beam for directional lights. The light pass's emission.
 
 use super::Light;
-use super::directions::{Directions, Piece};
+use super::directions::{Beam, Directions, Piece};
 use crate::accel::{Motion, PrimInfo};
 use crate::geometry::{Plane, Quad, Shape, Sphere, offset_origin};
 use crate::sampling::{to_frame, uniform_sphere};
@@ -18,11 +18,15 @@ pub enum Aim {
     Cones(Cones),
     /// Into the live cells of the cube map around it (indirect photons, toward everything).
     Directions(Directions),
+    /// A directional light's: from the live cells across its beam (indirect photons).
+    Beam(Beam),
 }
 
 impl Light {
     /// A point or spot light's aim: its cones toward `targets`, or where `pieces` are given
-    /// the directions that can reach them (and, for a spot light, lie in its cone).
+    /// the directions that can reach them (and, for a spot light, lie in its cone); a
+    /// directional light's where `pieces` are given: the cells across its beam over the one
+    /// target that can reach them.
     pub fn aim(&self, targets: &[Sphere], pieces: Option<&[Piece]>) -> Option<Aim> {
         let (position, cone) = match *self {
             Light::Point { position, .. } => (position, None),
@@ -32,6 +36,12 @@ impl Light {
                 cutoff,
                 ..
             } => (position, Some((axis, cutoff))),
+            Light::Directional { direction, .. } => {
+                return match (pieces, targets) {
+                    (Some(p), [s]) => Some(Aim::Beam(Beam::new(direction, s, p))),
+                    _ => None,
+                };
+            }
             _ => return None,
         };
         Some(match pieces {
@@ -54,7 +64,7 @@ impl Light {
         let from = |position: Vec3A, rng: &mut SmallRng| match aim {
             Some(Aim::Cones(c)) => sample_among(|| c.0.iter().copied(), rng),
             Some(Aim::Directions(d)) => d.sample(rng),
-            None => sample_cones(position, targets, rng),
+            _ => sample_cones(position, targets, rng),
         };
         let scale = |v: Vec3A, k: f64| [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k];
         match *self {
@@ -88,7 +98,10 @@ impl Light {
                 direction,
                 irradiance,
             } => {
-                let (x, k) = sample_discs(direction, targets, rng)?;
+                let (x, k) = match aim {
+                    Some(Aim::Beam(b)) => b.sample(rng)?,
+                    _ => sample_discs(direction, targets, rng)?,
+                };
                 let back = (x - world.center).dot(direction) + world.radius;
                 Some((
                     Ray::new(x - direction * back.max(0.0), direction, 0.0, f32::INFINITY),
@@ -231,7 +244,7 @@ impl Light {
 
     /// A scale for the flux a light sends toward the targets (exact for point and directional
     /// lights, a rough bound for the others), or where a point or spot light's `aim` is
-    /// directions, into them; it sets the quantum and the light selection.
+    /// directions or a beam's cells, into them; it sets the quantum and the light selection.
     pub fn reference_flux(&self, targets: &[Sphere], aim: Option<&Aim>) -> [f64; 3] {
         let cones = |x: Vec3A| 2.0 * PI * targets.iter().map(|t| cone(x, t).1).sum::<f64>();
         let (v, k) = match *self {
@@ -247,13 +260,16 @@ impl Light {
                 Some(Aim::Directions(d)) => (intensity, d.solid_angle()),
                 _ => (intensity, cones(position)),
             },
-            Light::Directional { irradiance, .. } => (
-                irradiance,
-                PI * targets
-                    .iter()
-                    .map(|t| (t.radius as f64).powi(2))
-                    .sum::<f64>(),
-            ),
+            Light::Directional { irradiance, .. } => match aim {
+                Some(Aim::Beam(b)) => (irradiance, b.area()),
+                _ => (
+                    irradiance,
+                    PI * targets
+                        .iter()
+                        .map(|t| (t.radius as f64).powi(2))
+                        .sum::<f64>(),
+                ),
+            },
             Light::Sphere { sphere, radiance } => (
                 radiance,
                 0.5 * 4.0 * PI * (sphere.radius as f64).powi(2) * cones(sphere.center),

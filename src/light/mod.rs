@@ -9,7 +9,7 @@ mod emission;
 mod incident;
 
 pub use aimed::{Aim, Cones, WavefrontPoint, geometry_pieces, specular_targets};
-pub use directions::{Directions, Piece};
+pub use directions::{Beam, Directions, Piece};
 
 use crate::geometry::{Quad, Sphere};
 use glam::Vec3A;
