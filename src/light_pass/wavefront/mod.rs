@@ -7,7 +7,8 @@
 //! vertices' flux densities) is spread over
 //! the triangle its three landings make in the patch's (u, v), by exact coverage of the
 //! texels (`lightmap::coverage`). Triangles whose vertices disagree are split in four (new
-//! vertices traced) down to `MAX_LEVELS`; below that what still disagrees is deposited at the
+//! vertices traced, each once for the triangles on both sides of its edge) down to
+//! `MAX_LEVELS`; below that what still disagrees is deposited at the
 //! vertices' own landings, a third each. Every amount is handed out in integer quanta and
 //! booked as it is, so the ledger balances to the quantum and sums do not depend on the
 //! thread count. The flux is scaled by the run's photon count, the lightmap's N, so the
@@ -24,6 +25,7 @@ use crate::sampling::mix64;
 use crate::scene::Scene;
 use glam::DVec3;
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 use trace::{ABSORBED, CAPPED, DROPPED, ESCAPED, LOSSES, Landing, PRUNED, Tracer, Vertex};
 
 /// Rows of base cells traced and deposited together (one parallel step each).
@@ -257,19 +259,97 @@ impl<'a> Wavefronts<'a> {
                     })
                     .collect();
                 let bent = |i: usize, j: u64| bends[((j - start) * width) as usize + i];
+                // cell k's two triangles: their corners on the square, lattice keys and
+                // vertices, and whether the map bends at the cell's lower corners
+                let halves = |k: u64| {
+                    let (i, j) = ((k % cells) as usize, start + k / cells);
+                    let (x0, x1) = (i as f64 / n, (i + 1) as f64 / n);
+                    let (y0, y1) = (j as f64 / n, (j + 1) as f64 / n);
+                    let (lower, upper) = (at(j), at(j + 1));
+                    let (a, b, c, d) = (&lower[i], &lower[i + 1], &upper[i + 1], &upper[i]);
+                    let p = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
+                    let key = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)]
+                        .map(|(x, y)| lattice(x as u64, y));
+                    let bent = bent(i, j) || bent(i + 1, j);
+                    [
+                        (
+                            [p[0], p[1], p[2]],
+                            [key[0], key[1], key[2]],
+                            [a, b, c],
+                            bent,
+                        ),
+                        (
+                            [p[0], p[2], p[3]],
+                            [key[0], key[2], key[3]],
+                            [a, c, d],
+                            bent,
+                        ),
+                    ]
+                };
+                // the midpoints the band's splits need, traced once each (a midpoint is
+                // shared by the triangles on both sides of its edge), a level at a time: each
+                // round walks the triangles as deep as the vertices traced so far reach
+                let mut mids: FxHashMap<u64, Vertex> = FxHashMap::default();
+                for _ in 0..MAX_LEVELS {
+                    let mut need: Vec<(u64, (f64, f64))> = (0..(end - start) * cells)
+                        .into_par_iter()
+                        .flat_map_iter(|k| {
+                            let mut need = Vec::new();
+                            for (p, key, v, bent) in halves(k) {
+                                run.walk(
+                                    Split {
+                                        p,
+                                        key,
+                                        v,
+                                        level: 0,
+                                        bent,
+                                    },
+                                    &mids,
+                                    &mut |m| {
+                                        if let Visit::Missing(key, at) = m {
+                                            need.push((key, at));
+                                        }
+                                    },
+                                );
+                            }
+                            need
+                        })
+                        .collect();
+                    need.sort_unstable_by_key(|m| m.0);
+                    need.dedup_by_key(|m| m.0);
+                    if need.is_empty() {
+                        break;
+                    }
+                    let traced: Vec<Vertex> =
+                        need.par_iter().map(|&(_, at)| run.vertex(s, at)).collect();
+                    stats.vertices += traced.len() as u64;
+                    mids.extend(need.into_iter().map(|m| m.0).zip(traced));
+                }
                 let (l, st, pts) = (0..(end - start) * cells)
                     .into_par_iter()
                     .map(|k| {
-                        let (i, j) = ((k % cells) as usize, start + k / cells);
-                        let (x0, x1) = (i as f64 / n, (i + 1) as f64 / n);
-                        let (y0, y1) = (j as f64 / n, (j + 1) as f64 / n);
-                        let (lower, upper) = (at(j), at(j + 1));
-                        let (a, b, c, d) = (&lower[i], &lower[i + 1], &upper[i + 1], &upper[i]);
                         let mut out = Out::default();
-                        let p = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
-                        let bent = bent(i, j) || bent(i + 1, j);
-                        run.triangle(s, [p[0], p[1], p[2]], [a, b, c], 0, bent, &mut out);
-                        run.triangle(s, [p[0], p[2], p[3]], [a, c, d], 0, bent, &mut out);
+                        for (p, key, v, bent) in halves(k) {
+                            run.walk(
+                                Split {
+                                    p,
+                                    key,
+                                    v,
+                                    level: 0,
+                                    bent,
+                                },
+                                &mids,
+                                &mut |m| {
+                                    if let Visit::Leaf(v, agree) = m {
+                                        match agree {
+                                            true => out.stats.beams += 1,
+                                            false => out.stats.mixed += 1,
+                                        }
+                                        run.deposit(&run.scene.lights[s.light], v, &mut out);
+                                    }
+                                },
+                            );
+                        }
                         (out.ledger, out.stats, out.points)
                     })
                     .reduce(
@@ -363,45 +443,62 @@ impl Run<'_> {
         1.0 / n as f64
     }
 
-    /// Deposits the triangle `p` of the emission square whose vertices are `v`, split down
-    /// to `MAX_LEVELS` where they disagree or where the landing map bends (`bent`, from the
-    /// vertices around it).
-    fn triangle(
+    /// Walks triangle `t` of a source's square down to `MAX_LEVELS`, split where its
+    /// vertices disagree or where the landing map bends, with the midpoints `mids` holds:
+    /// `visit` gets each triangle it ends at (its vertices and whether they agree), and
+    /// before one it ends at for want of midpoints, those missing.
+    fn walk<'v>(
         &self,
-        s: &Source,
-        p: [(f64, f64); 3],
-        v: [&Vertex; 3],
-        level: u32,
-        bent: bool,
-        out: &mut Out,
+        t: Split<'v>,
+        mids: &'v FxHashMap<u64, Vertex>,
+        visit: &mut impl FnMut(Visit<'v>),
     ) {
+        let Split {
+            p,
+            key,
+            v,
+            level,
+            bent,
+        } = t;
         let agree = v[0].agrees(v[1]) && v[0].agrees(v[2]);
         let split = bent || (!agree && disagreement(v) > SPLIT_SHARE);
         if split && level < MAX_LEVELS {
             let mid = |a: (f64, f64), b: (f64, f64)| (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1));
             let m = [mid(p[0], p[1]), mid(p[1], p[2]), mid(p[2], p[0])];
-            let mv = m.map(|at| self.vertex(s, at));
-            out.stats.vertices += 3;
-            let bent = self.bends(v[0], v[1], &mv[0])
-                || self.bends(v[1], v[2], &mv[1])
-                || self.bends(v[2], v[0], &mv[2]);
-            let children = [
-                ([p[0], m[0], m[2]], [v[0], &mv[0], &mv[2]]),
-                ([m[0], p[1], m[1]], [&mv[0], v[1], &mv[1]]),
-                ([m[2], m[1], p[2]], [&mv[2], &mv[1], v[2]]),
-                ([m[0], m[1], m[2]], [&mv[0], &mv[1], &mv[2]]),
-            ];
-            for (cp, cv) in children {
-                self.triangle(s, cp, cv, level + 1, bent, out);
+            let mk = [(0, 1), (1, 2), (2, 0)].map(|(a, b)| halfway(key[a], key[b]));
+            if let [Some(m0), Some(m1), Some(m2)] = mk.map(|k| mids.get(&k)) {
+                let bent = self.bends(v[0], v[1], m0)
+                    || self.bends(v[1], v[2], m1)
+                    || self.bends(v[2], v[0], m2);
+                let children = [
+                    ([p[0], m[0], m[2]], [key[0], mk[0], mk[2]], [v[0], m0, m2]),
+                    ([m[0], p[1], m[1]], [mk[0], key[1], mk[1]], [m0, v[1], m1]),
+                    ([m[2], m[1], p[2]], [mk[2], mk[1], key[2]], [m2, m1, v[2]]),
+                    ([m[0], m[1], m[2]], [mk[0], mk[1], mk[2]], [m0, m1, m2]),
+                ];
+                for (p, key, v) in children {
+                    let level = level + 1;
+                    self.walk(
+                        Split {
+                            p,
+                            key,
+                            v,
+                            level,
+                            bent,
+                        },
+                        mids,
+                        visit,
+                    );
+                }
+                return;
             }
-            return;
+            for (k, at) in mk.into_iter().zip(m) {
+                if !mids.contains_key(&k) {
+                    visit(Visit::Missing(k, at));
+                }
+            }
         }
-        if agree {
-            out.stats.beams += 1;
-        } else {
-            out.stats.mixed += 1;
-        }
-        self.deposit(&self.scene.lights[s.light], v, out);
+        visit(Visit::Leaf(v, agree));
     }
 
     /// Hands out the flux of the triangle whose vertices are `v` (on `light`'s wavefront):
@@ -510,6 +607,37 @@ impl Run<'_> {
             }
         });
     }
+}
+
+/// A triangle of a source's square on its way down the splits: its corners, their lattice
+/// keys (`lattice`) and vertices, its level and whether the landing map bends around it.
+struct Split<'v> {
+    p: [(f64, f64); 3],
+    key: [u64; 3],
+    v: [&'v Vertex; 3],
+    level: u32,
+    bent: bool,
+}
+
+/// What `Run::walk` tells its visitor.
+enum Visit<'v> {
+    /// A triangle it ends at: its vertices, and whether their branches agree.
+    Leaf([&'v Vertex; 3], bool),
+    /// A midpoint it lacked (its lattice key and place on the square).
+    Missing(u64, (f64, f64)),
+}
+
+/// The key of base vertex (i, j) on the lattice of the deepest splits (2^MAX_LEVELS points
+/// per base cell and side), which names every vertex a split may trace.
+fn lattice(i: u64, j: u64) -> u64 {
+    (i << MAX_LEVELS) << 32 | j << MAX_LEVELS
+}
+
+/// The key of the lattice point halfway between keys `a` and `b` (of a triangle's edge,
+/// whose ends are an even number of lattice steps apart).
+fn halfway(a: u64, b: u64) -> u64 {
+    let half = |x: u64, y: u64| (x + y) / 2;
+    half(a >> 32, b >> 32) << 32 | half(a & 0xffff_ffff, b & 0xffff_ffff)
 }
 
 /// What one cell's triangles handed out.
