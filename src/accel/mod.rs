@@ -221,7 +221,7 @@ impl Accel {
     }
 
     /// The nearest hit in `(ray.tmin, ray.tmax)` at shutter fraction `time`.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray, time: f32) -> Option<Hit> {
         let mut best = self.fixed.intersect(ray).map(|(t, slot, bary)| Hit {
             t,
@@ -321,6 +321,7 @@ impl Accel {
     }
 
     /// Position and normals at `hit` of `ray`.
+    #[inline(always)]
     pub fn surface(&self, ray: &Ray, hit: &Hit) -> SurfaceHit {
         if hit.mover == STATIC {
             return self.level_surface(&self.fixed, ray, hit);
@@ -336,6 +337,8 @@ impl Accel {
         }
     }
 
+    /// `surface` in `level`'s frame (always inlined, as `arrive` is).
+    #[inline(always)]
     fn level_surface(&self, level: &Level, ray: &Ray, hit: &Hit) -> SurfaceHit {
         let shape = &level.shapes[hit.slot as usize];
         let info = level.info[hit.slot as usize];
