@@ -21,6 +21,8 @@ pub(super) struct Level {
     pub(super) bounded: usize,
     /// At most `FEW` bounded shapes and no distance field among them: tested one by one.
     pub(super) few: bool,
+    /// Some bounded shape is a triangle (the only shape that reads a ray's shear).
+    triangles: bool,
 }
 
 impl Level {
@@ -50,14 +52,26 @@ impl Level {
         let mut info: Vec<PrimInfo> = order.iter().map(|&i| bounded[i].1).collect();
         let n_bounded = shapes.len();
         let few = n_bounded <= FEW && !shapes.iter().any(|s| matches!(s, Shape::Sdf(_)));
+        let triangles = shapes.iter().any(|s| matches!(s, Shape::Triangle(_)));
         shapes.extend(unbounded.iter().map(|p| p.0));
         info.extend(unbounded.iter().map(|p| p.1));
         Level {
             bvh,
             shapes,
             few,
+            triangles,
             info,
             bounded: n_bounded,
+        }
+    }
+
+    /// The shear triangles see `ray` through, where the level has triangles (the other
+    /// shapes ignore it).
+    #[inline]
+    fn shear(&self, ray: &Ray) -> RayShear {
+        match self.triangles {
+            true => RayShear::new(ray),
+            false => RayShear::UNUSED,
         }
     }
 
@@ -70,7 +84,7 @@ impl Level {
         // the bounded shapes see the ray from `STEP_BACK` behind its origin, triangles too
         // (their shear carries the origin)
         let mut back = stepped_back(ray);
-        let shear = RayShear::new(&back);
+        let shear = self.shear(&back);
         if self.few {
             // every shape, on the ray and with the nearer-than rule the BVH traversal uses (it
             // would skip shapes by their boxes, which hold every hit)
@@ -109,7 +123,7 @@ impl Level {
     pub(super) fn occluded(&self, ray: &Ray) -> bool {
         let ray = &positive_zeros(ray);
         let back = stepped_back(ray);
-        let shear = RayShear::new(&back);
+        let shear = self.shear(&back);
         // planes take the ray as it is (and no shear: that is triangles' alone)
         if self.shapes[self.bounded..]
             .iter()

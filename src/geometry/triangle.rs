@@ -24,6 +24,12 @@ pub struct RayShear {
 }
 
 impl RayShear {
+    /// A shear for rays that meet no triangle (no other shape reads it).
+    pub const UNUSED: RayShear = RayShear {
+        m: Mat3A::IDENTITY,
+        origin: Vec3A::ZERO,
+    };
+
     /// The shear for `ray` (direction need not be unit, but must be non-zero).
     #[inline]
     pub fn new(ray: &Ray) -> Self {
