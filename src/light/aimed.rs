@@ -11,7 +11,7 @@ use obvhs::ray::Ray;
 use rand::{RngExt, rngs::SmallRng};
 use std::f64::consts::PI;
 
-/// How a point or spot light aims its photons, worked out once for all of them.
+/// How a point, spot or directional light aims its photons, worked out once for all of them.
 #[derive(Clone, Debug)]
 pub enum Aim {
     /// Into the union of its cones toward the targets.
@@ -53,7 +53,7 @@ impl Light {
     /// A photon aimed at `targets` (directional: from upstream of `world`): its ray and flux
     /// estimate (W per channel), exact for the directions or area it was drawn from (a
     /// one-sample mixture over overlapping cones or discs). None when it carries nothing.
-    /// `aim`: a point or spot light's `Light::aim`, worked out once.
+    /// `aim`: the light's `Light::aim`, worked out once (None: toward `targets` as they are).
     pub fn aimed_photon(
         &self,
         targets: &[Sphere],
@@ -328,23 +328,20 @@ pub fn specular_targets(
     targets
 }
 
-/// What indirect photons aim at: a bound of every object (a static quad as itself, an
-/// infinite plane as its lightmap region `region`, anything else as the sphere around its
-/// primitives, over the whole shutter for moving objects).
-pub fn geometry_pieces(
-    prims: &[(Shape, PrimInfo)],
-    motions: &[(u32, Motion)],
-    region: impl Fn(&Plane) -> Quad,
-) -> Vec<Piece> {
+/// What indirect photons aim at: a bound of every object (a static sphere or quad as
+/// itself, an infinite plane as itself, anything else as the sphere around its primitives,
+/// over the whole shutter for moving objects, and an object without bounds as everywhere).
+pub fn geometry_pieces(prims: &[(Shape, PrimInfo)], motions: &[(u32, Motion)]) -> Vec<Piece> {
     crate::accel::object_runs(prims)
-        .filter_map(|run| {
+        .map(|run| {
             let object = prims[run.start].1.object;
             let moves = motions.iter().any(|(o, _)| *o == object);
             match prims[run.start].0 {
-                Shape::Plane(p) => Some(Piece::Quad(region(&p))),
-                Shape::Quad(q) if run.len() == 1 && !moves => Some(Piece::Quad(q)),
+                Shape::Plane(p) => Piece::Plane(p),
+                Shape::Sphere(s) if run.len() == 1 && !moves => Piece::Ball(s),
+                Shape::Quad(q) if run.len() == 1 && !moves => Piece::Quad(q),
                 _ => bounding_sphere(prims[run].iter().map(|p| &p.0), object, motions)
-                    .map(Piece::Ball),
+                    .map_or(Piece::Everywhere, Piece::Ball),
             }
         })
         .collect()

@@ -2,13 +2,18 @@
 //! map around it whose cones meet a bound of some object (`Piece`, `Directions`); across a
 //! directional light's beam, the cells of a square grid whose lines do (`Beam`). So photons
 //! go only where there is something to hit. The tests are conservative (against bounding
-//! spheres), so every photon path that reaches geometry starts in a live cell and the
-//! photons stay unbiased; what they skip is empty space.
+//! spheres, half-spaces for infinite planes, everything for unbounded objects), so every
+//! photon path that reaches geometry starts in a live cell and the photons stay unbiased;
+//! what they skip is empty space. (A beam is cut to the disc that covers the bounded
+//! geometry and the planes' lightmap regions, as the light pass has always cut it: an
+//! infinite plane under a directional light would take infinite power.)
 
-use crate::geometry::{Quad, Sphere};
+use crate::geometry::{Plane, Quad, Sphere};
 use glam::{DVec3, Vec3A};
 use rand::{RngExt, rngs::SmallRng};
 
+/// A cell's side on its cube face (the face spans -1 to 1).
+const SIDE: f64 = 2.0 / CELLS as f64;
 /// Cells per side of each cube face (6 x 16 x 16 cells, each at most 10 degrees corner to
 /// corner).
 const CELLS: u32 = 16;
@@ -22,8 +27,12 @@ const MAX_SPLITS: u32 = 8;
 pub enum Piece {
     /// A bounding sphere.
     Ball(Sphere),
-    /// A parallelogram, exactly (a quad, or an infinite plane's lightmap region).
+    /// A parallelogram, exactly.
     Quad(Quad),
+    /// An infinite plane: every direction toward it (across a beam: every line).
+    Plane(Plane),
+    /// An object without bounds (a distance field): every direction, every line.
+    Everywhere,
 }
 
 /// The live cells of the cube map around a point, and how to draw a direction among them:
@@ -50,14 +59,8 @@ impl Directions {
         let within = |angle: f64| (angle + widest).min(std::f64::consts::PI).cos();
         let balls: Vec<(DVec3, f64)> = pieces
             .iter()
-            .flat_map(|p| tiles(p, x))
-            .map(|(c, r)| {
-                let d = (c - x).length();
-                match d <= r * (1.0 + 1e-6) {
-                    true => (DVec3::Z, -1.0),
-                    false => ((c - x) / d, within((r / d).min(1.0).asin())),
-                }
-            })
+            .flat_map(|p| cones(p, x))
+            .map(|(axis, angle)| (axis, within(angle)))
             .collect();
         let lit = cone.map(|(a, cut)| (a.as_dvec3().normalize(), within(cut as f64)));
         let (mut cells, mut cdf, mut total) = (Vec::new(), Vec::new(), 0.0);
@@ -91,15 +94,14 @@ impl Directions {
             .partition_point(|&c| c <= pick)
             .min(self.cdf.len() - 1);
         let (face, a0, b0) = cell_corner(self.cells[i]);
-        let side = 2.0 / CELLS as f64;
         // uniform in (a, b) has dw = da db / len^3: keeping a point with probability
         // (nearest len / len)^3 makes it uniform in solid angle
-        let nearest = |lo: f64| lo.max(-lo - side).max(0.0);
+        let nearest = |lo: f64| lo.max(-lo - SIDE).max(0.0);
         let least = 1.0 + nearest(a0).powi(2) + nearest(b0).powi(2);
         let (w, u, v) = FACES[face];
         loop {
-            let a = a0 + side * rng.random::<f64>();
-            let b = b0 + side * rng.random::<f64>();
+            let a = a0 + SIDE * rng.random::<f64>();
+            let b = b0 + SIDE * rng.random::<f64>();
             let len2 = 1.0 + a * a + b * b;
             if rng.random::<f64>() * (len2 * len2.sqrt()) <= least * least.sqrt() {
                 return Some((((w + a * u + b * v) / len2.sqrt()).as_vec3a(), total));
@@ -121,8 +123,7 @@ const FACES: [(DVec3, DVec3, DVec3); 6] = [
 /// Face of cell `id` and its lower corner (a, b) on the face, in [-1, 1].
 fn cell_corner(id: u32) -> (usize, f64, f64) {
     let (face, rest) = (id / (CELLS * CELLS), id % (CELLS * CELLS));
-    let side = 2.0 / CELLS as f64;
-    let at = |k: u32| -1.0 + k as f64 * side;
+    let at = |k: u32| -1.0 + k as f64 * SIDE;
     (face as usize, at(rest % CELLS), at(rest / CELLS))
 }
 
@@ -136,11 +137,10 @@ fn face_direction(face: usize, a: f64, b: f64) -> DVec3 {
 /// farthest corner (a cell is a convex spherical quadrilateral: no point lies farther).
 fn cell_cone(id: u32) -> (DVec3, f64) {
     let (face, a0, b0) = cell_corner(id);
-    let side = 2.0 / CELLS as f64;
-    let axis = face_direction(face, a0 + 0.5 * side, b0 + 0.5 * side);
+    let axis = face_direction(face, a0 + 0.5 * SIDE, b0 + 0.5 * SIDE);
     let half = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
         .iter()
-        .map(|&(i, j)| angle(axis, face_direction(face, a0 + i * side, b0 + j * side)))
+        .map(|&(i, j)| angle(axis, face_direction(face, a0 + i * SIDE, b0 + j * SIDE)))
         .fold(0.0, f64::max);
     (axis, half)
 }
@@ -148,9 +148,8 @@ fn cell_cone(id: u32) -> (DVec3, f64) {
 /// Solid angle of cell `id` (sr): of the rectangle [a0, a1] x [b0, b1] at unit distance.
 fn cell_solid_angle(id: u32) -> f64 {
     let (_, a0, b0) = cell_corner(id);
-    let side = 2.0 / CELLS as f64;
     let f = |a: f64, b: f64| (a * b).atan2((a * a + b * b + 1.0).sqrt());
-    let (a1, b1) = (a0 + side, b0 + side);
+    let (a1, b1) = (a0 + SIDE, b0 + SIDE);
     f(a1, b1) - f(a0, b1) - f(a1, b0) + f(a0, b0)
 }
 
@@ -159,31 +158,55 @@ fn angle(a: DVec3, b: DVec3) -> f64 {
     a.cross(b).length().atan2(a.dot(b))
 }
 
-/// Bounding spheres (centre, radius) covering `piece`, as seen from `x`: a ball as it is, a
-/// quad cut in four, and so on (at most `MAX_SPLITS` times), until each part's sphere
-/// leaves `x` out and looks no wider than `MAX_SPREAD` (radius over distance) from it, so
-/// that their cones hug the quad: fine near `x`, coarse far from it.
-fn tiles(piece: &Piece, x: DVec3) -> Vec<(DVec3, f64)> {
-    let mut out = Vec::new();
+/// Cones (unit axis, half-angle in radians; pi: every direction) from `x` that hold every
+/// direction meeting `piece`: a ball's; a quad cut in four, and so on (at most `MAX_SPLITS`
+/// times), until each part's sphere leaves `x` out and looks no wider than `MAX_SPREAD`
+/// (radius over distance) from it, so that their cones hug the quad (fine near `x`, coarse
+/// far from it); a plane's half of the directions.
+fn cones(piece: &Piece, x: DVec3) -> Vec<(DVec3, f64)> {
+    const ALL: (DVec3, f64) = (DVec3::Z, std::f64::consts::PI);
+    let ball = |c: DVec3, r: f64| {
+        let d = (c - x).length();
+        match d <= r * (1.0 + 1e-6) {
+            true => ALL,
+            false => ((c - x) / d, (r / d).min(1.0).asin()),
+        }
+    };
     match *piece {
-        Piece::Ball(s) => out.push((s.center.as_dvec3(), s.radius as f64)),
+        Piece::Ball(s) => vec![ball(s.center.as_dvec3(), s.radius as f64)],
         Piece::Quad(q) => {
+            let mut tiles = Vec::new();
             let (o, eu, ev) = (
                 q.origin.as_dvec3(),
                 q.edge_u.as_dvec3(),
                 q.edge_v.as_dvec3(),
             );
-            quad_tiles(o, eu, ev, x, 0, &mut out);
+            quad_tiles(o, eu, ev, x, 0, &mut tiles);
+            tiles.into_iter().map(|(c, r)| ball(c, r)).collect()
         }
+        Piece::Plane(p) => {
+            let n = p.normal.as_dvec3().normalize();
+            let h = (x - p.point.as_dvec3()).dot(n);
+            match h.abs() <= 1e-9 {
+                true => vec![ALL],
+                false => vec![(-h.signum() * n, 0.5 * std::f64::consts::PI)],
+            }
+        }
+        Piece::Everywhere => vec![ALL],
     }
-    out
 }
 
-/// `tiles` of the parallelogram `o + a eu + b ev` (a, b in [0, 1]), split `depth` times.
+/// The radius of the sphere around the parallelogram of edges `eu` and `ev` centred on its
+/// centre: its farthest corners are half of its longer diagonal away.
+fn parallelogram_radius(eu: DVec3, ev: DVec3) -> f64 {
+    0.5 * (eu + ev).length().max((eu - ev).length()) * (1.0 + 1e-6)
+}
+
+/// The tiles (centre, radius) of the parallelogram `o + a eu + b ev` (a, b in [0, 1]) as
+/// `cones` cuts them, split `depth` times so far.
 fn quad_tiles(o: DVec3, eu: DVec3, ev: DVec3, x: DVec3, depth: u32, out: &mut Vec<(DVec3, f64)>) {
     let c = o + 0.5 * (eu + ev);
-    // the farthest corner from the centre is half of one diagonal away
-    let r = 0.5 * (eu + ev).length().max((eu - ev).length()) * (1.0 + 1e-6);
+    let r = parallelogram_radius(eu, ev);
     if depth < MAX_SPLITS && r > MAX_SPREAD * (c - x).length() {
         let (hu, hv) = (0.5 * eu, 0.5 * ev);
         for (i, j) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
@@ -204,8 +227,9 @@ const BEAM_TILES: u32 = 16;
 /// it may meet one of the pieces. Points are uniform in the live cells.
 #[derive(Clone, Debug)]
 pub struct Beam {
-    /// The grid's corner and its two unit sides, across the beam.
+    /// The grid's corner, across the beam.
     corner: DVec3,
+    /// The grid's two unit sides.
     sides: (DVec3, DVec3),
     /// A cell's side (m).
     cell: f64,
@@ -224,9 +248,12 @@ impl Beam {
         let corner = s.center.as_dvec3() - r * (t1 + t2);
         let cell = 2.0 * r / BEAM_CELLS as f64;
         let mut live = vec![false; (BEAM_CELLS * BEAM_CELLS) as usize];
-        // each ball marks the cells its shadow across the beam (a disc) may touch
+        // each ball marks the cells its shadow across the beam (a disc) may touch, within the
+        // disc the beam is cut to
         let half = 0.5 * std::f64::consts::SQRT_2 * cell;
-        for (c, radius) in pieces.iter().flat_map(beam_tiles) {
+        let disc = (r + half) / cell;
+        let centre = 0.5 * BEAM_CELLS as f64;
+        for (c, radius) in pieces.iter().flat_map(|p| beam_tiles(p, s)) {
             let (x, y) = ((c - corner).dot(t1) / cell, (c - corner).dot(t2) / cell);
             let reach = (radius + half) / cell;
             let span = |at: f64| {
@@ -237,7 +264,9 @@ impl Beam {
             for j in span(y) {
                 for i in span(x) {
                     let (dx, dy) = (i as f64 + 0.5 - x, j as f64 + 0.5 - y);
-                    if dx.hypot(dy) <= reach * (1.0 + 1e-9) {
+                    let (ox, oy) = (i as f64 + 0.5 - centre, j as f64 + 0.5 - centre);
+                    let on_disc = ox.hypot(oy) <= disc * (1.0 + 1e-9);
+                    if on_disc && dx.hypot(dy) <= reach * (1.0 + 1e-9) {
                         live[(j * BEAM_CELLS + i) as usize] = true;
                     }
                 }
@@ -275,18 +304,22 @@ impl Beam {
     }
 }
 
-/// Bounding spheres covering `piece` across a beam: a ball as it is, a quad cut into
-/// `BEAM_TILES` x `BEAM_TILES` tiles.
-fn beam_tiles(piece: &Piece) -> Vec<(DVec3, f64)> {
+/// Bounding spheres covering `piece` across a beam over the disc that covers `s`: a ball as
+/// it is, a quad cut into `BEAM_TILES` x `BEAM_TILES` tiles; a plane or an unbounded object
+/// as a sphere holding the whole disc (almost every line meets a plane).
+fn beam_tiles(piece: &Piece, s: &Sphere) -> Vec<(DVec3, f64)> {
     match *piece {
-        Piece::Ball(s) => vec![(s.center.as_dvec3(), s.radius as f64)],
+        Piece::Ball(b) => vec![(b.center.as_dvec3(), b.radius as f64)],
+        Piece::Plane(_) | Piece::Everywhere => {
+            vec![(s.center.as_dvec3(), 2.0 * s.radius as f64)]
+        }
         Piece::Quad(q) => {
             let n = BEAM_TILES;
             let (du, dv) = (
                 q.edge_u.as_dvec3() / n as f64,
                 q.edge_v.as_dvec3() / n as f64,
             );
-            let r = 0.5 * (du + dv).length().max((du - dv).length()) * (1.0 + 1e-6);
+            let r = parallelogram_radius(du, dv);
             (0..n * n)
                 .map(|k| {
                     let (i, j) = ((k % n) as f64, (k / n) as f64);
@@ -373,13 +406,12 @@ mod tests {
         // nearer the face's centre holds the share of its solid angle (0.5 would be uniform
         // in (a, b))
         let dirs = Directions::new(Vec3A::ZERO, &[ball(Vec3A::splat(100.0), 0.01)], None);
-        let side = 2.0 / CELLS as f64;
-        let corner = CELLS * CELLS - 1; // face +X, a and b in [1 - side, 1]
+        let corner = CELLS * CELLS - 1; // face +X, a and b in [1 - SIDE, 1]
         assert!(dirs.cells.contains(&corner) && dirs.cells.len() < 10);
         let f = |a: f64, b: f64| (a * b).atan2((a * a + b * b + 1.0).sqrt());
         let rect =
-            |a0: f64, a1: f64| f(a1, 1.0) - f(a0, 1.0) - f(a1, 1.0 - side) + f(a0, 1.0 - side);
-        let want = rect(1.0 - side, 1.0 - 0.5 * side) / rect(1.0 - side, 1.0);
+            |a0: f64, a1: f64| f(a1, 1.0) - f(a0, 1.0) - f(a1, 1.0 - SIDE) + f(a0, 1.0 - SIDE);
+        let want = rect(1.0 - SIDE, 1.0 - 0.5 * SIDE) / rect(1.0 - SIDE, 1.0);
         let mut rng = SmallRng::seed_from_u64(11);
         let (mut cell, mut near) = (0u32, 0u32);
         for _ in 0..2_000_000 {
@@ -387,9 +419,9 @@ mod tests {
             assert_eq!(w, dirs.solid_angle());
             let d = d.as_dvec3();
             let (a, b) = (d.y / d.x, d.z / d.x);
-            if d.x > 0.0 && (1.0 - side..=1.0).contains(&a) && (1.0 - side..=1.0).contains(&b) {
+            if d.x > 0.0 && (1.0 - SIDE..=1.0).contains(&a) && (1.0 - SIDE..=1.0).contains(&b) {
                 cell += 1;
-                near += (a < 1.0 - 0.5 * side) as u32;
+                near += (a < 1.0 - 0.5 * SIDE) as u32;
             }
         }
         let share = near as f64 / cell as f64;
@@ -452,15 +484,55 @@ mod tests {
     }
 
     #[test]
-    fn a_spot_lights_cells_lie_in_its_cone() {
+    fn a_plane_takes_the_half_of_the_directions_toward_it_and_a_boundless_object_all() {
+        let plane = Plane {
+            point: Vec3A::new(0.0, -0.5, 0.0),
+            normal: Vec3A::new(0.1, 1.0, 0.0).normalize(),
+        };
+        let x = Vec3A::new(0.2, 1.0, -0.3);
+        let dirs = Directions::new(x, &[Piece::Plane(plane)], None);
+        let four_pi = 4.0 * std::f64::consts::PI;
+        assert!(dirs.solid_angle() > 0.5 * four_pi && dirs.solid_angle() < 0.6 * four_pi);
+        let mut rng = SmallRng::seed_from_u64(9);
+        for _ in 0..100_000 {
+            let d = uniform_sphere((rng.random(), rng.random()));
+            if plane
+                .intersect(&Ray::new(x, d, 0.0, f32::INFINITY))
+                .is_finite()
+            {
+                assert!(live(&dirs, d.as_dvec3()), "{d} meets the plane");
+            }
+        }
+        let all = Directions::new(x, &[Piece::Everywhere], None);
+        assert!((all.solid_angle() / four_pi - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_spot_lights_cells_hold_its_cone_and_little_else() {
+        // from inside a ball, a spot light's cone decides: every direction in it is live, and
+        // no drawn direction strays further from the axis than the cutoff and a cell
         let ball = Sphere {
             center: Vec3A::ZERO,
             radius: 1.0,
         };
-        let axis = Vec3A::new(0.0, -1.0, 0.0);
-        let dirs = Directions::new(Vec3A::ZERO, &[Piece::Ball(ball)], Some((axis, 0.5)));
-        let cap = 2.0 * std::f64::consts::PI * (1.0 - 0.5f64.cos());
-        // the cap, and at most a ring of cells around it
+        let axis = Vec3A::new(0.3, -1.0, 0.2).normalize();
+        let cutoff = 0.5f32;
+        let dirs = Directions::new(Vec3A::ZERO, &[Piece::Ball(ball)], Some((axis, cutoff)));
+        let cap = 2.0 * std::f64::consts::PI * (1.0 - (cutoff as f64).cos());
         assert!(dirs.solid_angle() > cap && dirs.solid_angle() < 2.0 * cap);
+        let cell = 10f64.to_radians(); // a cell corner to corner, at most
+        let mut rng = SmallRng::seed_from_u64(3);
+        for _ in 0..100_000 {
+            let d = uniform_sphere((rng.random(), rng.random()));
+            if d.dot(axis) > cutoff.cos() {
+                assert!(live(&dirs, d.as_dvec3()), "{d} lies in the spot's cone");
+            }
+            let (d, _) = dirs.sample(&mut rng).unwrap();
+            let off = angle(d.as_dvec3(), axis.as_dvec3());
+            assert!(
+                off <= cutoff as f64 + 2.0 * cell,
+                "{d}: {off} rad off the axis"
+            );
+        }
     }
 }

@@ -2,7 +2,8 @@
 //! objects, or toward all the geometry), and the flux quantum. Each light aims its own
 //! photons (`Light::aimed_photon`): caustic ones into its cones toward the specular objects,
 //! indirect ones from a point or spot light into the directions that can reach some object
-//! (`light::Directions`), from other lights toward a sphere around all the geometry.
+//! (`light::Directions`), from a directional light through the cells across its beam whose
+//! lines can (`light::Beam`), from area lights toward a sphere around all the geometry.
 
 use super::QUANTA_PER_REFERENCE;
 use crate::geometry::Sphere;
@@ -16,7 +17,7 @@ use rand::{RngExt, rngs::SmallRng};
 pub(super) struct Emission<'a> {
     lights: &'a [Light],
     targets: Vec<Sphere>,
-    /// Each point or spot light's aim.
+    /// Each light's aim, where it has one (`Light::aim`).
     aims: Vec<Option<Aim>>,
     /// Cumulative selection probabilities of the lights.
     cdf: Vec<f64>,

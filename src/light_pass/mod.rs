@@ -3,8 +3,9 @@
 //! directional lights), follow mirror and dielectric chains, and deposit their flux into the
 //! lightmap when they first reach a diffuse surface after at least one specular bounce (paths
 //! L S+ D). Where the scene asks for indirect light (`run_indirect`), a second population
-//! leaves the lights wherever they emit, bounces off diffuse surfaces too and is stored at
-//! every diffuse vertex after its first (see `docs/DESIGN.md` for what each pass owns).
+//! leaves the lights toward wherever there is geometry to hit, bounces off diffuse surfaces
+//! too and is stored at every diffuse vertex after its first (see `docs/DESIGN.md` for what
+//! each pass owns).
 //!
 //! Each photon's flux is exact for the directions or area it was drawn from, and is carried as
 //! integer quanta per channel, so every loss is booked exactly in the `Ledger` and sums do not
@@ -79,7 +80,8 @@ pub fn run(
 const INDIRECT_SALT: u64 = 0x696e_6469_7265_6374;
 
 /// The indirect light of `scene` (`scene.light.indirect`), or None where it asks for none:
-/// `opts.photons` photons from every light wherever it emits, through specular and diffuse
+/// `indirect_photons(opts.photons)` photons from every light toward wherever there is
+/// geometry to hit (`Emission`), through specular and diffuse
 /// bounces, stored at every diffuse vertex after their first into the scene's indirect
 /// layout (coarser texels: indirect light is smooth), refined by a pilot of its own where the
 /// scene asks for adaptive lightmaps. With the caustic photons (L S+ D) and the eye pass's
@@ -130,7 +132,7 @@ fn shoot(
 }
 
 /// `opts`'s photons into `layout`'s fixed texels: caustic photons aimed at the specular
-/// objects, or (`indirect`) photons wherever the lights emit, stored after a diffuse bounce.
+/// objects, or (`indirect`) photons toward all the geometry, stored after a diffuse bounce.
 fn shoot_fixed(
     scene: &Scene,
     layout: &Arc<Layout>,

@@ -46,7 +46,8 @@ pub struct Scene {
     pub light: LightSettings,
     /// Bounding spheres of the specular objects: where the light pass aims its photons.
     pub targets: Vec<Sphere>,
-    /// A bound of every object: where the indirect photons of point and spot lights aim.
+    /// A bound of every object: where the indirect photons of point, spot and directional
+    /// lights aim.
     pub geometry: Vec<Piece>,
     /// The patches of every diffuse surface.
     pub layout: Arc<Layout>,

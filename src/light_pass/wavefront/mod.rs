@@ -259,8 +259,8 @@ impl<'a> Wavefronts<'a> {
                     })
                     .collect();
                 let bent = |i: usize, j: u64| bends[((j - start) * width) as usize + i];
-                // cell k's two triangles: their corners on the square, lattice keys and
-                // vertices, and whether the map bends at the cell's lower corners
+                // cell k's two triangles, unsplit (bent where the map bends at the cell's
+                // lower corners)
                 let halves = |k: u64| {
                     let (i, j) = ((k % cells) as usize, start + k / cells);
                     let (x0, x1) = (i as f64 / n, (i + 1) as f64 / n);
@@ -271,20 +271,14 @@ impl<'a> Wavefronts<'a> {
                     let key = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)]
                         .map(|(x, y)| lattice(x as u64, y));
                     let bent = bent(i, j) || bent(i + 1, j);
-                    [
-                        (
-                            [p[0], p[1], p[2]],
-                            [key[0], key[1], key[2]],
-                            [a, b, c],
-                            bent,
-                        ),
-                        (
-                            [p[0], p[2], p[3]],
-                            [key[0], key[2], key[3]],
-                            [a, c, d],
-                            bent,
-                        ),
-                    ]
+                    let half = |t: [usize; 3], v| Split {
+                        p: t.map(|c| p[c]),
+                        key: t.map(|c| key[c]),
+                        v,
+                        level: 0,
+                        bent,
+                    };
+                    [half([0, 1, 2], [a, b, c]), half([0, 2, 3], [a, c, d])]
                 };
                 // the midpoints the band's splits need, traced once each (a midpoint is
                 // shared by the triangles on both sides of its edge), a level at a time: each
@@ -295,22 +289,12 @@ impl<'a> Wavefronts<'a> {
                         .into_par_iter()
                         .flat_map_iter(|k| {
                             let mut need = Vec::new();
-                            for (p, key, v, bent) in halves(k) {
-                                run.walk(
-                                    Split {
-                                        p,
-                                        key,
-                                        v,
-                                        level: 0,
-                                        bent,
-                                    },
-                                    &mids,
-                                    &mut |m| {
-                                        if let Visit::Missing(key, at) = m {
-                                            need.push((key, at));
-                                        }
-                                    },
-                                );
+                            for t in halves(k) {
+                                run.walk(t, &mids, &mut |m| {
+                                    if let Visit::Missing(key, at) = m {
+                                        need.push((key, at));
+                                    }
+                                });
                             }
                             need
                         })
@@ -329,26 +313,18 @@ impl<'a> Wavefronts<'a> {
                     .into_par_iter()
                     .map(|k| {
                         let mut out = Out::default();
-                        for (p, key, v, bent) in halves(k) {
-                            run.walk(
-                                Split {
-                                    p,
-                                    key,
-                                    v,
-                                    level: 0,
-                                    bent,
-                                },
-                                &mids,
-                                &mut |m| {
-                                    if let Visit::Leaf(v, agree) = m {
-                                        match agree {
-                                            true => out.stats.beams += 1,
-                                            false => out.stats.mixed += 1,
-                                        }
-                                        run.deposit(&run.scene.lights[s.light], v, &mut out);
+                        for t in halves(k) {
+                            run.walk(t, &mids, &mut |m| match m {
+                                Visit::Leaf(v, agree) => {
+                                    match agree {
+                                        true => out.stats.beams += 1,
+                                        false => out.stats.mixed += 1,
                                     }
-                                },
-                            );
+                                    run.deposit(&run.scene.lights[s.light], v, &mut out);
+                                }
+                                // the rounds above traced every midpoint a split needs
+                                Visit::Missing(..) => debug_assert!(false, "a midpoint untraced"),
+                            });
                         }
                         (out.ledger, out.stats, out.points)
                     })

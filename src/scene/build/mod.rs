@@ -237,7 +237,7 @@ impl<'a> Builder<'a> {
         );
         let is_specular = |m: u32| self.materials[m as usize].is_specular();
         let targets = light::specular_targets(&self.prims, is_specular, &self.motions, region);
-        let geometry = light::geometry_pieces(&self.prims, &self.motions, region);
+        let geometry = light::geometry_pieces(&self.prims, &self.motions);
         // a shutter of zero length shows every object at its shutter-open pose
         let motion_blur = shutter_open(file.camera.shutter)? && !self.motions.is_empty();
         let motions = if motion_blur {
