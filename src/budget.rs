@@ -3,7 +3,7 @@
 //! choice is printed, so the same image can be made again with `--photons` and `--spp`.
 
 use crate::light_pass::{self, LightPassOptions, indirect_photons, pilot_photons};
-use crate::render::{Silent, shoot, shoot_indirect};
+use crate::render::{Silent, shoot_both};
 use crate::scene::{DEFAULT_VERTICES, PHOTONS_PER_VERTEX, Scene, Wavefront};
 use std::time::Instant;
 
@@ -210,8 +210,8 @@ fn probe_light(
         scene.light.wavefront = Wavefront::Off;
     }
     let t = Instant::now();
-    let shot = shoot(scene, &opts, &Silent)
-        .and_then(|(caustic, _)| Ok((caustic, shoot_indirect(scene, &opts, &Silent)?)));
+    let shot =
+        shoot_both(scene, &opts, &Silent).map(|((caustic, _), indirect)| (caustic, indirect));
     let spent = t.elapsed().as_secs_f64().max(1e-6);
     scene.light.wavefront = saved;
     Ok((traced(scene, photons) as f64 / spent, spent, shot?))

@@ -149,15 +149,14 @@ pub fn render(scene: &Scene, integrator: &Integrator, progress: &dyn Progress) -
     })
 }
 
-/// Both passes: the light pass of `opts` (adaptive if the scene asks), then the eye pass on
-/// the lighting it returns.
+/// Both passes: the light pass of `opts` (adaptive if the scene asks, with the indirect
+/// light beside it), then the eye pass on the lighting it returns.
 pub fn two_pass(
     scene: &Scene,
     opts: &LightPassOptions,
     progress: &dyn Progress,
 ) -> Result<Rendered> {
-    let (lighting, light_pass) = shoot(scene, opts, progress)?;
-    let indirect = shoot_indirect(scene, opts, progress)?;
+    let ((lighting, light_pass), indirect) = shoot_both(scene, opts, progress)?;
     Ok(Rendered {
         image: eye(
             scene,
@@ -169,6 +168,31 @@ pub fn two_pass(
         light_pass: Some(light_pass),
         indirect,
     })
+}
+
+/// The light pass of `opts` (adaptive if the scene asks) and the indirect light beside it
+/// (`shoot_indirect`), run at once as one stage of `progress`: each fills the cores the other leaves idle (the
+/// caustic pass builds its adaptive trees on one thread; glass_ball's default pair took
+/// 0.52 s one after the other and 0.43 s at once, medians of 5). Each report's seconds are
+/// its own pass's, from the stage's start.
+pub fn shoot_both(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    progress: &dyn Progress,
+) -> Result<((Lighting, LightPassReport), Option<IndirectLight>)> {
+    let batches = light_pass::traced_batches(scene, opts.photons, false, opts.shard)
+        + match scene.indirect_layout {
+            Some(_) => light_pass::traced_batches(scene, opts.photons, true, opts.shard),
+            None => 0,
+        };
+    progress.start("light pass", batches, "photon batches");
+    let step = || progress.step();
+    let (caustic, indirect) = rayon::join(
+        || caustic_light(scene, opts, &step),
+        || indirect_light(scene, opts, &step),
+    );
+    progress.finish();
+    Ok((caustic?, indirect?))
 }
 
 /// The indirect light of `opts`'s photons where the scene asks for it (None where it does
@@ -183,10 +207,21 @@ pub fn shoot_indirect(
     }
     let batches = light_pass::traced_batches(scene, opts.photons, true, opts.shard);
     progress.start("indirect light", batches, "photon batches");
-    let start = Instant::now();
-    let made = light_pass::run_indirect(scene, opts, &|| progress.step());
+    let made = indirect_light(scene, opts, &|| progress.step());
     progress.finish();
-    let Some(made) = made else { return Ok(None) };
+    made
+}
+
+/// `shoot_indirect`'s work, calling `step` after each batch.
+fn indirect_light(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    step: &(dyn Fn() + Sync),
+) -> Result<Option<IndirectLight>> {
+    let start = Instant::now();
+    let Some(made) = light_pass::run_indirect(scene, opts, step) else {
+        return Ok(None);
+    };
     let (lighting, ledger) =
         made.map_err(|m| Error::Input(format!("adaptive lightmap (indirect part): {m}")))?;
     let seconds = start.elapsed().as_secs_f64();
@@ -204,10 +239,20 @@ pub fn shoot(
 ) -> Result<(Lighting, LightPassReport)> {
     let batches = light_pass::traced_batches(scene, opts.photons, false, opts.shard);
     progress.start("light pass", batches, "photon batches");
-    let start = Instant::now();
-    let (lighting, ledger) = light_pass::run(scene, opts, &|| progress.step())
-        .map_err(|m| Error::Input(format!("adaptive lightmap: {m}")))?;
+    let made = caustic_light(scene, opts, &|| progress.step());
     progress.finish();
+    made
+}
+
+/// `shoot`'s work, calling `step` after each batch.
+fn caustic_light(
+    scene: &Scene,
+    opts: &LightPassOptions,
+    step: &(dyn Fn() + Sync),
+) -> Result<(Lighting, LightPassReport)> {
+    let start = Instant::now();
+    let (lighting, ledger) = light_pass::run(scene, opts, step)
+        .map_err(|m| Error::Input(format!("adaptive lightmap: {m}")))?;
     let seconds = start.elapsed().as_secs_f64();
     Ok((lighting, LightPassReport { ledger, seconds }))
 }

@@ -40,15 +40,16 @@ pub fn run(args: &LightArgs) -> Result<()> {
         shard: args.shard.unwrap_or((0, 1)),
     };
     let pool = thread_pool(args.common.threads)?;
-    let (lighting, report) =
-        pool.install(|| arvo::render::shoot(&scene, &opts, &Bars::new(quiet)))?;
+    let start = std::time::Instant::now();
+    let ((lighting, report), indirect) =
+        pool.install(|| arvo::render::shoot_both(&scene, &opts, &Bars::new(quiet)))?;
+    let seconds = start.elapsed().as_secs_f64();
     if !quiet {
         print_light_pass(&scene, &lighting, &report);
-    }
-    let indirect =
-        pool.install(|| arvo::render::shoot_indirect(&scene, &opts, &Bars::new(quiet)))?;
-    if let (Some(i), false) = (&indirect, quiet) {
-        print_indirect(i);
+        if let Some(i) = &indirect {
+            print_indirect(i);
+            eprintln!("both at once in {seconds:.2} s");
+        }
     }
     // written on the run's threads (`--threads 1`: one)
     pool.install(|| lightmap::write(&args.output, &lighting.lightmap, &lighting.layout))?;
