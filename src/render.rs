@@ -170,11 +170,11 @@ pub fn two_pass(
     })
 }
 
-/// The light pass of `opts` (adaptive if the scene asks) and the indirect light beside it
-/// (`shoot_indirect`), run at once as one stage of `progress`: each fills the cores the other leaves idle (the
-/// caustic pass builds its adaptive trees on one thread; glass_ball's default pair took
-/// 0.52 s one after the other and 0.43 s at once, medians of 5). Each report's seconds are
-/// its own pass's, from the stage's start.
+/// The light pass of `opts` (adaptive if the scene asks) and the indirect light beside it,
+/// run at once as one stage of `progress`: each fills the cores the other leaves idle (the
+/// caustic pass builds its adaptive trees on one thread). Each report times its own pass
+/// from when it began; the two overlap, so their sum is not the stage's wall time. Where
+/// one fails the other still runs to its end (the caustic pass's error is the one returned).
 pub fn shoot_both(
     scene: &Scene,
     opts: &LightPassOptions,

@@ -73,6 +73,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     if let (Some(indirect), false) = (&rendered.indirect, quiet) {
         print_indirect(indirect);
+        if rendered.light_pass.is_some() {
+            eprintln!("(the light pass and the indirect light ran at once: their times overlap)");
+        }
     }
     let s = scene.settings;
     image_io::write(&rendered.image, &args.output, s.exposure)?;
