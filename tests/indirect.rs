@@ -524,3 +524,71 @@ fn diffuse_bounces_follow_the_shading_normal() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn aimed_indirect_photons_merge_from_shards_exactly() {
+    // a point light over an open floor aims its indirect photons at less than the whole
+    // sphere, so a run traces fewer than it was asked for; its shards still merge into the
+    // same bytes as one run
+    let text = floor_and_wall(0.05, true);
+    let s = scene(&text);
+    let n = 300_000;
+    let traced = arvo::light_pass::indirect_photons(&s, n);
+    assert!(
+        traced < n * 3 / 4 && traced > n / 4,
+        "{traced} of {n} traced"
+    );
+    let dir = common::temp_dir("aimed-shards");
+    let scene_path = dir.join("floor.toml");
+    std::fs::write(&scene_path, text).unwrap();
+    let sc = scene_path.to_str().unwrap();
+    let at = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let run = |args: &[&str]| {
+        let o = common::arvo(args);
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    let photons = n.to_string();
+    run(&[
+        "light",
+        sc,
+        "--photons",
+        &photons,
+        "-o",
+        &at("whole.exr"),
+        "-q",
+    ]);
+    let mut parts = Vec::new();
+    for i in 0..3 {
+        let (shard, out) = (format!("{i}/3"), at(&format!("s{i}.exr")));
+        run(&[
+            "light",
+            sc,
+            "--photons",
+            &photons,
+            "--shard",
+            &shard,
+            "-o",
+            &out,
+            "-q",
+        ]);
+        parts.push(out);
+    }
+    let mut merge = vec!["merge"];
+    merge.extend(parts.iter().map(String::as_str));
+    let merged = at("m.exr");
+    merge.extend(["-o", &merged, "-q"]);
+    run(&merge);
+    let read = |name: &str| std::fs::read(at(name)).unwrap();
+    assert!(
+        read("whole.indirect.exr") == read("m.indirect.exr"),
+        "merged shards differ"
+    );
+    assert!(
+        read("whole.exr") == read("m.exr"),
+        "merged caustic shards differ"
+    );
+}
