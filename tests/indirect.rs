@@ -285,14 +285,7 @@ fn the_indirect_part_is_stored_beside_the_lightmap_and_merges_exactly() {
     std::fs::write(&scene_path, enclosure(0.5, true)).unwrap();
     let sc = scene_path.to_str().unwrap();
     let at = |name: &str| dir.join(name).to_str().unwrap().to_string();
-    let run = |args: &[&str]| {
-        let o = common::arvo(args);
-        assert!(
-            o.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    };
+    let run = common::arvo_ok;
     let n = "200000";
     run(&["light", sc, "--photons", n, "-o", &at("whole.exr"), "-q"]);
     run(&[
@@ -543,14 +536,7 @@ fn aimed_indirect_photons_merge_from_shards_exactly() {
     std::fs::write(&scene_path, text).unwrap();
     let sc = scene_path.to_str().unwrap();
     let at = |name: &str| dir.join(name).to_str().unwrap().to_string();
-    let run = |args: &[&str]| {
-        let o = common::arvo(args);
-        assert!(
-            o.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    };
+    let run = common::arvo_ok;
     let photons = n.to_string();
     run(&[
         "light",

@@ -40,6 +40,16 @@ pub fn arvo(args: &[&str]) -> std::process::Output {
         .expect("run arvo")
 }
 
+/// Runs the `arvo` binary with `args`, failing the test (with its errors) where it fails.
+pub fn arvo_ok(args: &[&str]) {
+    let o = arvo(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 /// The light pass of `photons` photons from `seed` (shard `shard`), as the scene asks (fixed or
 /// adaptive texels): the lighting and where the flux went.
 pub fn shoot(
