@@ -8,7 +8,7 @@ use obvhs::{
     BvhBuildParams,
     aabb::Aabb,
     cwbvh::{CwBvh, builder::build_cwbvh},
-    ray::{Ray, RayHit},
+    ray::Ray,
 };
 use std::time::Duration;
 
@@ -99,13 +99,12 @@ impl Level {
             if let Some(slot) = found {
                 best = (back.tmax - STEP_BACK, slot);
             }
-        } else if let Some(bvh) = &self.bvh {
-            let mut hit = RayHit::none();
-            if bvh.ray_traverse(back, &mut hit, |r, slot| {
+        } else if let Some(bvh) = &self.bvh
+            && let Some((t, slot)) = super::traverse::closest(bvh, back, |r, slot| {
                 nearer(&self.shapes[slot], r, &shear, &mut bary)
-            }) {
-                best = (hit.t - STEP_BACK, hit.primitive_id);
-            }
+            })
+        {
+            best = (t - STEP_BACK, slot);
         }
         // the unbounded shapes (planes) take the ray as it is; no shear (triangles' alone)
         let mut r = *ray;
@@ -137,7 +136,7 @@ impl Level {
                 .any(|s| s.intersect(&back, &shear) < back.tmax);
         }
         self.bvh.as_ref().is_some_and(|bvh| {
-            !bvh.ray_traverse_miss(back, |r, slot| self.shapes[slot].intersect(r, &shear))
+            super::traverse::any(bvh, back, |r, slot| self.shapes[slot].intersect(r, &shear))
         })
     }
 }

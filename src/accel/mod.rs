@@ -4,6 +4,7 @@
 
 mod level;
 mod motion;
+mod traverse;
 
 pub use motion::Motion;
 

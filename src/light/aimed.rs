@@ -62,7 +62,7 @@ impl Light {
         rng: &mut SmallRng,
     ) -> Option<(Ray, [f64; 3])> {
         let from = |position: Vec3A, rng: &mut SmallRng| match aim {
-            Some(Aim::Cones(c)) => sample_among(|| c.0.iter().copied(), rng),
+            Some(Aim::Cones(c)) => sample_among(&c.0, rng),
             Some(Aim::Directions(d)) => d.sample(rng),
             _ => sample_cones(position, targets, rng),
         };
@@ -397,20 +397,29 @@ impl Cones {
 /// A direction from `x` uniform in the union of the cones toward `targets`, with its weight
 /// 1 / pdf (total solid angle over the number of cones that contain it). None if there is none.
 fn sample_cones(x: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
-    sample_among(|| targets.iter().map(|t| cone(x, t)), rng)
+    // each cone worked out once per draw (its square roots are most of the draw's cost),
+    // on the stack for the usual few targets
+    const STACK: usize = 8;
+    if targets.len() <= STACK {
+        let mut cones = [(Vec3A::ZERO, 0.0); STACK];
+        for (c, t) in cones.iter_mut().zip(targets) {
+            *c = cone(x, t);
+        }
+        sample_among(&cones[..targets.len()], rng)
+    } else {
+        let cones: Vec<_> = targets.iter().map(|t| cone(x, t)).collect();
+        sample_among(&cones, rng)
+    }
 }
 
 /// `sample_cones` over the cones `cones` lists.
-fn sample_among<I: ExactSizeIterator<Item = (Vec3A, f64)>>(
-    cones: impl Fn() -> I,
-    rng: &mut SmallRng,
-) -> Option<(Vec3A, f64)> {
-    let total: f64 = cones().map(|c| c.1).sum();
+fn sample_among(cones: &[(Vec3A, f64)], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
+    let total: f64 = cones.iter().map(|c| c.1).sum();
     if total <= 0.0 {
         return None;
     }
     let mut pick = rng.random::<f64>() * total;
-    let (axis, omc) = cones().find(|c| {
+    let &(axis, omc) = cones.iter().find(|c| {
         pick -= c.1;
         pick < 0.0
     })?;
@@ -428,10 +437,10 @@ fn sample_among<I: ExactSizeIterator<Item = (Vec3A, f64)>>(
     )
     .normalize();
     // one cone holds all it draws
-    let m = if cones().len() == 1 {
+    let m = if cones.len() == 1 {
         1
     } else {
-        covering(cones(), dir)
+        covering(cones.iter().copied(), dir)
     };
     Some((dir, 2.0 * PI * total / m as f64))
 }
