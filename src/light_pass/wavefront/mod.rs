@@ -27,7 +27,7 @@ use crate::lightmap::Layout;
 use crate::lightmap::adaptive::PilotPoint;
 use crate::scene::Scene;
 use rayon::prelude::*;
-use run::{Out, Run, Split, Visit, lattice};
+use run::{Key, Out, Run, Split, Visit, key_of};
 use rustc_hash::FxHashMap;
 use trace::{Tracer, Vertex};
 
@@ -262,8 +262,7 @@ impl<'a> Wavefronts<'a> {
                     let (lower, upper) = (at(j), at(j + 1));
                     let (a, b, c, d) = (&lower[i], &lower[i + 1], &upper[i + 1], &upper[i]);
                     let p = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
-                    let key = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)]
-                        .map(|(x, y)| lattice(x as u64, y));
+                    let key = p.map(key_of);
                     let bent = bent(i, j) || bent(i + 1, j);
                     let half = |t: [usize; 3], v| Split {
                         p: t.map(|c| p[c]),
@@ -277,9 +276,9 @@ impl<'a> Wavefronts<'a> {
                 // the midpoints the band's splits need, traced once each (a midpoint is
                 // shared by the triangles on both sides of its edge), a level at a time: each
                 // round walks the triangles as deep as the vertices traced so far reach
-                let mut mids: FxHashMap<u64, Vertex> = FxHashMap::default();
+                let mut mids: FxHashMap<Key, Vertex> = FxHashMap::default();
                 for _ in 0..MAX_LEVELS {
-                    let mut need: Vec<(u64, (f64, f64))> = (0..(end - start) * cells)
+                    let mut need: Vec<(Key, (f64, f64))> = (0..(end - start) * cells)
                         .into_par_iter()
                         .flat_map_iter(|k| {
                             let mut need = Vec::new();

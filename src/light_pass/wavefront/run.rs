@@ -100,7 +100,7 @@ impl Run<'_> {
     pub(super) fn walk<'v>(
         &self,
         t: Split<'v>,
-        mids: &'v FxHashMap<u64, Vertex>,
+        mids: &'v FxHashMap<Key, Vertex>,
         visit: &mut impl FnMut(Visit<'v>),
     ) {
         let Split {
@@ -115,7 +115,7 @@ impl Run<'_> {
         if split && level < MAX_LEVELS {
             let mid = |a: (f64, f64), b: (f64, f64)| (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1));
             let m = [mid(p[0], p[1]), mid(p[1], p[2]), mid(p[2], p[0])];
-            let mk = [(0, 1), (1, 2), (2, 0)].map(|(a, b)| halfway(key[a], key[b]));
+            let mk = m.map(key_of);
             if let [Some(m0), Some(m1), Some(m2)] = mk.map(|k| mids.get(&k)) {
                 let bent = self.bends(v[0], v[1], m0)
                     || self.bends(v[1], v[2], m1)
@@ -259,11 +259,11 @@ impl Run<'_> {
     }
 }
 
-/// A triangle of a source's square on its way down the splits: its corners, their lattice
-/// keys (`lattice`) and vertices, its level and whether the landing map bends around it.
+/// A triangle of a source's square on its way down the splits: its corners, their keys
+/// (`key_of`) and vertices, its level and whether the landing map bends around it.
 pub(super) struct Split<'v> {
     pub(super) p: [(f64, f64); 3],
-    pub(super) key: [u64; 3],
+    pub(super) key: [Key; 3],
     pub(super) v: [&'v Vertex; 3],
     pub(super) level: u32,
     pub(super) bent: bool,
@@ -273,21 +273,18 @@ pub(super) struct Split<'v> {
 pub(super) enum Visit<'v> {
     /// A triangle it ends at: its vertices, and whether their branches agree.
     Leaf([&'v Vertex; 3], bool),
-    /// A midpoint it lacked (its lattice key and place on the square).
-    Missing(u64, (f64, f64)),
+    /// A midpoint it lacked (its key and place on the square).
+    Missing(Key, (f64, f64)),
 }
 
-/// The key of base vertex (i, j) on the lattice of the deepest splits (2^MAX_LEVELS points
-/// per base cell and side), which names every vertex a split may trace.
-pub(super) fn lattice(i: u64, j: u64) -> u64 {
-    (i << MAX_LEVELS) << 32 | j << MAX_LEVELS
-}
+/// What names a vertex of a source's square: the bits of its coordinates. A split's
+/// midpoint is worked out from its edge's ends alone (`0.5 (a + b)`, the same for both
+/// orders), so the triangles on both sides of an edge name it alike.
+pub(super) type Key = u128;
 
-/// The key of the lattice point halfway between keys `a` and `b` (of a triangle's edge,
-/// whose ends are an even number of lattice steps apart).
-fn halfway(a: u64, b: u64) -> u64 {
-    let half = |x: u64, y: u64| (x + y) / 2;
-    half(a >> 32, b >> 32) << 32 | half(a & 0xffff_ffff, b & 0xffff_ffff)
+/// The key of the point `p` of the square.
+pub(super) fn key_of(p: (f64, f64)) -> Key {
+    (p.0.to_bits() as u128) << 64 | p.1.to_bits() as u128
 }
 
 /// What one cell's triangles handed out.
