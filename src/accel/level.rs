@@ -170,15 +170,15 @@ const FEW: usize = 4;
 const STEP_BACK: f32 = 2e-4;
 
 /// `ray` started `STEP_BACK` behind its origin, its interval shifted to match: the same hits,
-/// at `STEP_BACK` more distance.
+/// at `STEP_BACK` more distance (and its direction's inverse kept, not worked out again).
 #[inline]
 fn stepped_back(ray: &Ray) -> Ray {
-    Ray::new(
-        ray.origin - ray.direction * STEP_BACK,
-        ray.direction,
-        ray.tmin + STEP_BACK,
-        ray.tmax + STEP_BACK,
-    )
+    Ray {
+        origin: ray.origin - ray.direction * STEP_BACK,
+        tmin: ray.tmin + STEP_BACK,
+        tmax: ray.tmax + STEP_BACK,
+        ..*ray
+    }
 }
 
 /// `ray` with every -0.0 of its direction made +0.0. obvhs takes a ray's octant from

@@ -52,7 +52,7 @@ impl Shape {
     }
 
     /// Distance to the nearest hit in `(ray.tmin, ray.tmax)`, or infinity.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray, shear: &RayShear) -> f32 {
         match self {
             Shape::Triangle(s) => s.intersect(ray, shear).map_or(f32::INFINITY, |h| h.0),

@@ -188,9 +188,13 @@ pub(super) struct Landing {
     pub(super) quanta: [u64; 3],
 }
 
-/// `n` scaled by per-channel factors, rounded to quanta.
+/// `n` scaled by per-channel factors, rounded to quanta (`n` itself where every factor is 1
+/// and `n` is exact in f64, as the product would round it: clear glass keeps it all).
 #[inline]
 fn scaled(n: [u64; 3], f: Vec3A) -> [u64; 3] {
+    if f == Vec3A::ONE && n.iter().all(|&q| q < 1 << 52) {
+        return n;
+    }
     let f = f.to_array();
     std::array::from_fn(|c| quanta(n[c] as f64 * f[c].clamp(0.0, 1.0) as f64))
 }
@@ -299,10 +303,12 @@ impl PhotonTracer<'_> {
                         return;
                     };
                     let kept = scaled(n, b.weight);
-                    Ledger::book(
-                        &mut ledger.absorbed,
-                        std::array::from_fn(|c| n[c] - kept[c]),
-                    );
+                    if kept != n {
+                        Ledger::book(
+                            &mut ledger.absorbed,
+                            std::array::from_fn(|c| n[c] - kept[c]),
+                        );
+                    }
                     n = kept;
                     b.dir
                 }
