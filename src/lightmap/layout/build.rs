@@ -8,6 +8,7 @@ use crate::geometry::{Quad, Shape};
 use crate::lightmap::MAX_GRID_SIDE;
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
+use rayon::prelude::*;
 
 /// Most texels x nodes of one distance-field chart (well under a second to measure).
 const SDF_CHART_WORK: f64 = 2e5;
@@ -255,8 +256,9 @@ impl SdfChart {
         let e = b.max - b.min;
         let (du, dv) = (e[a1] / self.w as f32, e[a2] / self.h as f32);
         let dir = Vec3A::AXES[axis] * if negative { 1.0 } else { -1.0 };
-        let mut out = Vec::with_capacity((self.w * self.h) as usize);
-        for j in 0..self.h {
+        // rows in parallel (each texel's rays are its own: the same areas on any thread count)
+        let row = |j: u32| {
+            let mut out = Vec::with_capacity(self.w as usize);
             for i in 0..self.w {
                 let mut area = 0.0;
                 for s in 0..K * K {
@@ -279,8 +281,9 @@ impl SdfChart {
                 // a texel no surface point maps to keeps its projected area (nothing lands there)
                 out.push(if area > 0.0 { area } else { du * dv });
             }
-        }
-        out
+            out
+        };
+        (0..self.h).into_par_iter().flat_map_iter(row).collect()
     }
 }
 
