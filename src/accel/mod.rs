@@ -347,9 +347,9 @@ impl Accel {
         let (p, ng, ns) = match shape {
             Shape::Triangle(tri) => self.triangle_surface(tri, hit.bary, along, &info),
             Shape::Sphere(s) => {
-                let p = s.center + (along - s.center).normalize() * s.radius;
-                let n = shape.normal(p);
-                (p, n, n)
+                // the hit moved onto the sphere along its normal there
+                let n = (along - s.center).normalize();
+                (s.center + n * s.radius, n, n)
             }
             _ => {
                 let n = shape.normal(along);

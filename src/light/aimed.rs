@@ -425,17 +425,11 @@ fn sample_among(cones: &[(Vec3A, f64)], rng: &mut SmallRng) -> Option<(Vec3A, f6
     })?;
     let one_minus_cos = rng.random::<f64>() * omc;
     let cos = 1.0 - one_minus_cos;
-    let sin = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt();
-    let phi = 2.0 * PI * rng.random::<f64>();
-    let dir = to_frame(
-        axis,
-        Vec3A::new(
-            (sin * phi.cos()) as f32,
-            (sin * phi.sin()) as f32,
-            cos as f32,
-        ),
-    )
-    .normalize();
+    let sin = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt() as f32;
+    // the azimuth's sine and cosine in f32, as the direction is kept (f64's sincos cost a
+    // fifth of a glass_ball photon's instructions)
+    let (s, c) = ((2.0 * PI * rng.random::<f64>()) as f32).sin_cos();
+    let dir = to_frame(axis, Vec3A::new(sin * c, sin * s, cos as f32)).normalize();
     // one cone holds all it draws
     let m = if cones.len() == 1 {
         1
