@@ -163,11 +163,13 @@ fn nearer(shape: &Shape, ray: &Ray, shear: &RayShear, bary: &mut [f32; 2]) -> f3
 /// depends on how near a hit the ray already has, so the order of the tests would show.
 const FEW: usize = 4;
 
-/// How far (in units of the ray's unit direction) BVH rays start behind their origin. obvhs
-/// skips a node whose exit lies nearer than 1e-4 along the ray (its traversal's `EPSILON`), so a
+/// How far (in units of the ray's unit direction) BVH rays start behind their origin. The
+/// traversal skips a node whose exit lies nearer than 1e-4 along the ray (`traverse::NEAREST`,
+/// obvhs's `EPSILON`), so a
 /// ray that starts inside a shape and leaves its bounds within 1e-4 (a refracted ray entering
 /// a box just short of its edge) would miss the face it leaves by and leak through.
 const STEP_BACK: f32 = 2e-4;
+const _: () = assert!(STEP_BACK > super::traverse::NEAREST);
 
 /// `ray` started `STEP_BACK` behind its origin, its interval shifted to match: the same hits,
 /// at `STEP_BACK` more distance (and its direction's inverse kept, not worked out again).

@@ -11,10 +11,9 @@ use obvhs::{cwbvh::CwBvh, cwbvh::node::CwBvhNode, ray::Ray};
 #[inline]
 pub(super) fn closest(
     bvh: &CwBvh,
-    ray: Ray,
+    mut ray: Ray,
     mut hit: impl FnMut(&Ray, usize) -> f32,
 ) -> Option<(f32, u32)> {
-    let mut ray = ray;
     let tmax = ray.tmax;
     let mut found = u32::MAX;
     let mut state = bvh.new_traversal(ray.direction);
@@ -47,27 +46,13 @@ pub(super) fn any(bvh: &CwBvh, ray: Ray, mut hit: impl FnMut(&Ray, usize) -> f32
 }
 
 /// Nearest distance a child box's entry may have (obvhs's traversal `EPSILON`).
-const NEAREST: f32 = 1e-4;
+pub(super) const NEAREST: f32 = 1e-4;
 
 /// The hit mask of `node`'s children along `ray` that obvhs's `CwBvhNode::intersect_ray`
 /// gives, bit for bit (the same products and sums of the same floats).
-#[inline(always)]
-fn child_hits(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: SSE2 is part of every x86-64 target
-        unsafe { child_hits_sse2(node, ray, oct_inv4) }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        node.intersect_ray(ray, oct_inv4)
-    }
-}
-
-/// `child_hits` on SSE2.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn child_hits_sse2(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+fn child_hits(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
     use std::arch::x86_64::*;
     let scale = node.compute_extent() * ray.inv_direction;
     let offset = (Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
@@ -85,12 +70,13 @@ unsafe fn child_hits_sse2(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
         true => (&node.child_max_z, &node.child_min_z),
         false => (&node.child_min_z, &node.child_max_z),
     };
-    // SAFETY: SSE2 is part of every x86-64 target; each load reads the 8 bytes of one array
+    // SAFETY: these intrinsics need SSE2 alone, which every x86-64 target has
     unsafe {
         // children 0-3 and 4-7 of an axis's planes, as floats (exact: they are bytes)
         let widen = |q: &[u8; 8]| {
             let zero = _mm_setzero_si128();
-            let words = _mm_unpacklo_epi8(_mm_loadl_epi64(q.as_ptr().cast()), zero);
+            let bytes = _mm_set_epi64x(0, i64::from_le_bytes(*q));
+            let words = _mm_unpacklo_epi8(bytes, zero);
             (
                 _mm_cvtepi32_ps(_mm_unpacklo_epi16(words, zero)),
                 _mm_cvtepi32_ps(_mm_unpackhi_epi16(words, zero)),
@@ -123,5 +109,79 @@ unsafe fn child_hits_sse2(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
             met &= met - 1;
         }
         hits
+    }
+}
+
+/// `child_hits` where there is no SSE2: obvhs's own test.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn child_hits(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+    node.intersect_ray(ray, oct_inv4)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::stream;
+    use obvhs::{BvhBuildParams, cwbvh::builder::build_cwbvh};
+    use rand::RngExt;
+
+    #[test]
+    fn child_hits_are_obvhs_node_tests_bit_for_bit() {
+        // small boxes scattered in a cube, and rays of every kind through all the nodes:
+        // random, axis-aligned (infinite inverses), with -0.0 components, short and long
+        let mut rng = stream(3, 0);
+        let mut r = || rng.random::<f32>();
+        let boxes: Vec<obvhs::aabb::Aabb> = (0..3000)
+            .map(|_| {
+                let c = Vec3A::new(r(), r(), r()) * 4.0 - 2.0;
+                let e = Vec3A::new(r(), r(), r()) * 0.05;
+                obvhs::aabb::Aabb::new(c - e, c + e)
+            })
+            .collect();
+        let bvh = build_cwbvh(
+            &boxes,
+            BvhBuildParams::medium_build(),
+            &mut Default::default(),
+        );
+        // rays toward a box (so they meet nodes), from anywhere, and axis-aligned ones
+        // (infinite inverses), one with a -0.0 component; every third ray short
+        let mut rays: Vec<(Vec3A, Vec3A)> = (0..200)
+            .map(|_| {
+                let o = Vec3A::new(r(), r(), r()) * 8.0 - 4.0;
+                let target = boxes[(r() * boxes.len() as f32) as usize % boxes.len()].center();
+                (o, (target - o).normalize_or(Vec3A::X))
+            })
+            .collect();
+        for d in [
+            Vec3A::X,
+            Vec3A::NEG_Y,
+            Vec3A::Z,
+            Vec3A::new(-0.0, -1.0, 0.0),
+        ] {
+            rays.push((boxes[7].center() - 3.0 * d, d));
+        }
+        let (mut tested, mut hit) = (0u64, 0u64);
+        for (k, &(o, d)) in rays.iter().enumerate() {
+            let tmax = if k % 3 == 0 { 1.5 } else { f32::INFINITY };
+            let ray = Ray::new(o, d, 0.0, tmax);
+            let oct = bvh.new_traversal(ray.direction).oct_inv4;
+            for node in &bvh.nodes {
+                let ours = child_hits(node, &ray, oct);
+                assert_eq!(
+                    ours,
+                    node.intersect_ray(&ray, oct),
+                    "direction {d}, node {node:?}"
+                );
+                tested += 1;
+                hit += (ours != 0) as u64;
+            }
+        }
+        // every ray met the nodes down to its box at least, so many masks compared were not
+        // empty
+        assert!(
+            hit > 3 * rays.len() as u64,
+            "{hit} of {tested} node tests hit"
+        );
     }
 }

@@ -397,19 +397,16 @@ impl Cones {
 /// A direction from `x` uniform in the union of the cones toward `targets`, with its weight
 /// 1 / pdf (total solid angle over the number of cones that contain it). None if there is none.
 fn sample_cones(x: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
-    // each cone worked out once per draw (its square roots are most of the draw's cost),
-    // on the stack for the usual few targets
+    // each cone worked out once per draw, on the stack for the usual few targets
     const STACK: usize = 8;
-    if targets.len() <= STACK {
-        let mut cones = [(Vec3A::ZERO, 0.0); STACK];
-        for (c, t) in cones.iter_mut().zip(targets) {
-            *c = cone(x, t);
-        }
-        sample_among(&cones[..targets.len()], rng)
-    } else {
-        let cones: Vec<_> = targets.iter().map(|t| cone(x, t)).collect();
-        sample_among(&cones, rng)
+    if targets.len() > STACK {
+        return sample_among(&Cones::new(x, targets).0, rng);
     }
+    let mut cones = [(Vec3A::ZERO, 0.0); STACK];
+    for (c, t) in cones.iter_mut().zip(targets) {
+        *c = cone(x, t);
+    }
+    sample_among(&cones[..targets.len()], rng)
 }
 
 /// `sample_cones` over the cones `cones` lists.
@@ -426,8 +423,8 @@ fn sample_among(cones: &[(Vec3A, f64)], rng: &mut SmallRng) -> Option<(Vec3A, f6
     let one_minus_cos = rng.random::<f64>() * omc;
     let cos = 1.0 - one_minus_cos;
     let sin = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt() as f32;
-    // the azimuth's sine and cosine in f32, as the direction is kept (f64's sincos cost a
-    // fifth of a glass_ball photon's instructions)
+    // the azimuth's sine and cosine in f32, as the direction is kept (libm's f64 sincos was
+    // about 6 % of a glass_ball photon's instructions)
     let (s, c) = ((2.0 * PI * rng.random::<f64>()) as f32).sin_cos();
     let dir = to_frame(axis, Vec3A::new(sin * c, sin * s, cos as f32)).normalize();
     // one cone holds all it draws

@@ -262,11 +262,9 @@ impl<'a> Wavefronts<'a> {
                     let (lower, upper) = (at(j), at(j + 1));
                     let (a, b, c, d) = (&lower[i], &lower[i + 1], &upper[i + 1], &upper[i]);
                     let p = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
-                    let key = p.map(key_of);
                     let bent = bent(i, j) || bent(i + 1, j);
                     let half = |t: [usize; 3], v| Split {
                         p: t.map(|c| p[c]),
-                        key: t.map(|c| key[c]),
                         v,
                         level: 0,
                         bent,
@@ -278,29 +276,29 @@ impl<'a> Wavefronts<'a> {
                 // round walks the triangles as deep as the vertices traced so far reach
                 let mut mids: FxHashMap<Key, Vertex> = FxHashMap::default();
                 for _ in 0..MAX_LEVELS {
-                    let mut need: Vec<(Key, (f64, f64))> = (0..(end - start) * cells)
+                    let mut need: Vec<(f64, f64)> = (0..(end - start) * cells)
                         .into_par_iter()
                         .flat_map_iter(|k| {
                             let mut need = Vec::new();
                             for t in halves(k) {
                                 run.walk(t, &mids, &mut |m| {
-                                    if let Visit::Missing(key, at) = m {
-                                        need.push((key, at));
+                                    if let Visit::Missing(at) = m {
+                                        need.push(at);
                                     }
                                 });
                             }
                             need
                         })
                         .collect();
-                    need.sort_unstable_by_key(|m| m.0);
-                    need.dedup_by_key(|m| m.0);
+                    need.sort_unstable_by_key(|&at| key_of(at));
+                    need.dedup_by_key(|&mut at| key_of(at));
                     if need.is_empty() {
                         break;
                     }
                     let traced: Vec<Vertex> =
-                        need.par_iter().map(|&(_, at)| run.vertex(s, at)).collect();
+                        need.par_iter().map(|&at| run.vertex(s, at)).collect();
                     stats.vertices += traced.len() as u64;
-                    mids.extend(need.into_iter().map(|m| m.0).zip(traced));
+                    mids.extend(need.into_iter().map(key_of).zip(traced));
                 }
                 let (l, st, pts) = (0..(end - start) * cells)
                     .into_par_iter()

@@ -103,48 +103,31 @@ impl Run<'_> {
         mids: &'v FxHashMap<Key, Vertex>,
         visit: &mut impl FnMut(Visit<'v>),
     ) {
-        let Split {
-            p,
-            key,
-            v,
-            level,
-            bent,
-        } = t;
+        let Split { p, v, level, bent } = t;
         let agree = v[0].agrees(v[1]) && v[0].agrees(v[2]);
         let split = bent || (!agree && disagreement(v) > SPLIT_SHARE);
         if split && level < MAX_LEVELS {
             let mid = |a: (f64, f64), b: (f64, f64)| (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1));
             let m = [mid(p[0], p[1]), mid(p[1], p[2]), mid(p[2], p[0])];
-            let mk = m.map(key_of);
-            if let [Some(m0), Some(m1), Some(m2)] = mk.map(|k| mids.get(&k)) {
+            if let [Some(m0), Some(m1), Some(m2)] = m.map(|at| mids.get(&key_of(at))) {
                 let bent = self.bends(v[0], v[1], m0)
                     || self.bends(v[1], v[2], m1)
                     || self.bends(v[2], v[0], m2);
                 let children = [
-                    ([p[0], m[0], m[2]], [key[0], mk[0], mk[2]], [v[0], m0, m2]),
-                    ([m[0], p[1], m[1]], [mk[0], key[1], mk[1]], [m0, v[1], m1]),
-                    ([m[2], m[1], p[2]], [mk[2], mk[1], key[2]], [m2, m1, v[2]]),
-                    ([m[0], m[1], m[2]], [mk[0], mk[1], mk[2]], [m0, m1, m2]),
+                    ([p[0], m[0], m[2]], [v[0], m0, m2]),
+                    ([m[0], p[1], m[1]], [m0, v[1], m1]),
+                    ([m[2], m[1], p[2]], [m2, m1, v[2]]),
+                    ([m[0], m[1], m[2]], [m0, m1, m2]),
                 ];
-                for (p, key, v) in children {
+                for (p, v) in children {
                     let level = level + 1;
-                    self.walk(
-                        Split {
-                            p,
-                            key,
-                            v,
-                            level,
-                            bent,
-                        },
-                        mids,
-                        visit,
-                    );
+                    self.walk(Split { p, v, level, bent }, mids, visit);
                 }
                 return;
             }
-            for (k, at) in mk.into_iter().zip(m) {
-                if !mids.contains_key(&k) {
-                    visit(Visit::Missing(k, at));
+            for at in m {
+                if !mids.contains_key(&key_of(at)) {
+                    visit(Visit::Missing(at));
                 }
             }
         }
@@ -259,11 +242,10 @@ impl Run<'_> {
     }
 }
 
-/// A triangle of a source's square on its way down the splits: its corners, their keys
-/// (`key_of`) and vertices, its level and whether the landing map bends around it.
+/// A triangle of a source's square on its way down the splits: its corners and their
+/// vertices, its level and whether the landing map bends around it.
 pub(super) struct Split<'v> {
     pub(super) p: [(f64, f64); 3],
-    pub(super) key: [Key; 3],
     pub(super) v: [&'v Vertex; 3],
     pub(super) level: u32,
     pub(super) bent: bool,
@@ -273,13 +255,14 @@ pub(super) struct Split<'v> {
 pub(super) enum Visit<'v> {
     /// A triangle it ends at: its vertices, and whether their branches agree.
     Leaf([&'v Vertex; 3], bool),
-    /// A midpoint it lacked (its key and place on the square).
-    Missing(Key, (f64, f64)),
+    /// A midpoint it lacked (its place on the square).
+    Missing((f64, f64)),
 }
 
-/// What names a vertex of a source's square: the bits of its coordinates. A split's
-/// midpoint is worked out from its edge's ends alone (`0.5 (a + b)`, the same for both
-/// orders), so the triangles on both sides of an edge name it alike.
+/// What names a vertex of a source's square: the bits of its coordinates. Base corners come
+/// from one expression (`i / n`), and a split's midpoint from its edge's ends alone
+/// (`0.5 (a + b)`, the same for both orders), so every triangle that shares a vertex names it
+/// alike.
 pub(super) type Key = u128;
 
 /// The key of the point `p` of the square.
