@@ -208,13 +208,20 @@ pub struct PathSample {
 /// A unit vector in the frame whose z axis is the unit vector `w`.
 #[inline]
 pub fn to_frame(w: Vec3A, local: Vec3A) -> Vec3A {
-    // Duff et al., "Building an Orthonormal Basis, Revisited" (JCGT 2017)
+    let (t, bt) = frame(w);
+    t * local.x + bt * local.y + w * local.z
+}
+
+/// The x and y axes of the orthonormal frame whose z axis is the unit vector `w` (Duff et
+/// al., "Building an Orthonormal Basis, Revisited", JCGT 2017).
+#[inline]
+pub fn frame(w: Vec3A) -> (Vec3A, Vec3A) {
     let sign = 1f32.copysign(w.z);
     let a = -1.0 / (sign + w.z);
     let b = w.x * w.y * a;
     let t = Vec3A::new(1.0 + sign * w.x * w.x * a, sign * b, -sign * w.x);
     let bt = Vec3A::new(b, sign + w.y * w.y * a, -w.y);
-    t * local.x + bt * local.y + w * local.z
+    (t, bt)
 }
 
 /// A cosine-weighted direction about the unit normal `n` (pdf cos / pi).

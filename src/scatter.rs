@@ -66,18 +66,7 @@ pub fn specular_branches(
             absorption,
             cauchy,
         } => {
-            let ior = Material::ior_at(ior, cauchy, lambda);
-            let att = if at.front {
-                Vec3A::ONE
-            } else {
-                beer_lambert(absorption, at.t)
-            };
-            let eta = if at.front { ior } else { 1.0 / ior };
-            let scale = if transport == Transport::Radiance {
-                1.0 / (eta * eta)
-            } else {
-                1.0
-            };
+            let (eta, att, scale) = dielectric(ior, absorption, cauchy, at, lambda, transport);
             Some(Branches {
                 reflected: Bounce {
                     dir: reflect(d, ns),
@@ -96,8 +85,36 @@ pub fn specular_branches(
     }
 }
 
+/// A dielectric's relative index `eta` on the side `at` arrives from, the absorption of the
+/// segment just crossed (inside: Beer–Lambert over `at.t`) and the radiance scaling of the
+/// refracted branch.
+#[inline]
+fn dielectric(
+    ior: f32,
+    absorption: Vec3A,
+    cauchy: Option<(f32, f32)>,
+    at: &Arrival,
+    lambda: Option<f32>,
+    transport: Transport,
+) -> (f32, Vec3A, f32) {
+    let ior = Material::ior_at(ior, cauchy, lambda);
+    let att = if at.front {
+        Vec3A::ONE
+    } else {
+        beer_lambert(absorption, at.t)
+    };
+    let eta = if at.front { ior } else { 1.0 / ior };
+    let scale = if transport == Transport::Radiance {
+        1.0 / (eta * eta)
+    } else {
+        1.0
+    };
+    (eta, att, scale)
+}
+
 /// Scatters a particle arriving along `d` at a specular surface `at` (as `specular_branches`);
 /// `u` is a uniform number for the Fresnel choice. None for materials that are not specular.
+/// A dielectric works out only the branch it takes.
 #[inline]
 pub fn specular(
     material: &Material,
@@ -107,9 +124,26 @@ pub fn specular(
     lambda: Option<f32>,
     transport: Transport,
 ) -> Option<Bounce> {
-    let b = specular_branches(material, at, d, lambda, transport)?;
-    Some(match b.refracted {
-        Some(t) if u >= b.fresnel => t,
-        _ => b.reflected,
+    let Material::Dielectric {
+        ior,
+        absorption,
+        cauchy,
+    } = *material
+    else {
+        return specular_branches(material, at, d, lambda, transport).map(|b| b.reflected);
+    };
+    let (eta, att, scale) = dielectric(ior, absorption, cauchy, at, lambda, transport);
+    let ns = at.ns;
+    if u >= fresnel_dielectric((-d.dot(ns)).max(0.0), eta)
+        && let Some(t) = refract(d, ns, eta).filter(|t| t.dot(at.ng) < 0.0)
+    {
+        return Some(Bounce {
+            dir: t,
+            weight: att * scale,
+        });
+    }
+    Some(Bounce {
+        dir: reflect(d, ns),
+        weight: att,
     })
 }

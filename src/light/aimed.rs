@@ -62,7 +62,7 @@ impl Light {
         rng: &mut SmallRng,
     ) -> Option<(Ray, [f64; 3])> {
         let from = |position: Vec3A, rng: &mut SmallRng| match aim {
-            Some(Aim::Cones(c)) => sample_among(&c.0, rng),
+            Some(Aim::Cones(c)) => c.sample(rng),
             Some(Aim::Directions(d)) => d.sample(rng),
             _ => sample_cones(position, targets, rng),
         };
@@ -171,7 +171,7 @@ impl Light {
                 return None;
             }
             let tan_max = (1.0 - cos_max * cos_max).sqrt() / cos_max;
-            let (axis, (t1, t2)) = (axis.as_dvec3(), frame(axis));
+            let (axis, (t1, t2)) = (axis.as_dvec3(), frame_f64(axis));
             let dir = (axis + (x * t1 + y * t2) * tan_max).normalize();
             let inside = 1.0 - axis.dot(dir) <= omc * (1.0 + 1e-9);
             Some((
@@ -212,7 +212,7 @@ impl Light {
                 direction,
                 irradiance,
             } => {
-                let (t1, t2) = frame(direction);
+                let (t1, t2) = frame_f64(direction);
                 let r = t.radius as f64;
                 let at = t.center.as_dvec3() + (x * t1 + y * t2) * r;
                 let p = at.as_vec3a();
@@ -382,15 +382,47 @@ fn cone(x: Vec3A, s: &Sphere) -> (Vec3A, f64) {
     (v / d2.sqrt() as f32, one_minus_cos)
 }
 
-/// The cones from a point toward each target: axis and `1 - cos` of the half-angle. A point
-/// or spot light's are the same for every photon, so the light pass works them out once.
+/// A cone from a point around a target: its unit axis, `1 - cos` of its half-angle, and the
+/// frame about the axis its directions are drawn in.
+#[derive(Clone, Copy, Debug)]
+struct Cone {
+    axis: Vec3A,
+    omc: f64,
+    frame: (Vec3A, Vec3A),
+}
+
+impl Cone {
+    /// The cone of axis and `1 - cos` `(axis, omc)` (as `cone` gives them).
+    #[inline]
+    fn new((axis, omc): (Vec3A, f64)) -> Cone {
+        Cone {
+            axis,
+            omc,
+            frame: crate::sampling::frame(axis),
+        }
+    }
+}
+
+/// The cones from a point toward each target, and their total `1 - cos`. A point or spot
+/// light's are the same for every photon, so the light pass works them out once.
 #[derive(Clone, Debug)]
-pub struct Cones(Vec<(Vec3A, f64)>);
+pub struct Cones {
+    cones: Vec<Cone>,
+    total: f64,
+}
 
 impl Cones {
     /// The cones from `x` toward `targets`.
     pub fn new(x: Vec3A, targets: &[Sphere]) -> Self {
-        Cones(targets.iter().map(|t| cone(x, t)).collect())
+        let cones: Vec<Cone> = targets.iter().map(|t| Cone::new(cone(x, t))).collect();
+        let total = cones.iter().map(|c| c.omc).sum();
+        Cones { cones, total }
+    }
+
+    /// A direction uniform in the union of the cones, with its weight 1 / pdf.
+    #[inline]
+    fn sample(&self, rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
+        sample_among(&self.cones, self.total, rng)
     }
 }
 
@@ -400,38 +432,40 @@ fn sample_cones(x: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec
     // each cone worked out once per draw, on the stack for the usual few targets
     const STACK: usize = 8;
     if targets.len() > STACK {
-        return sample_among(&Cones::new(x, targets).0, rng);
+        return Cones::new(x, targets).sample(rng);
     }
-    let mut cones = [(Vec3A::ZERO, 0.0); STACK];
+    let mut cones = [Cone::new((Vec3A::Z, 0.0)); STACK];
     for (c, t) in cones.iter_mut().zip(targets) {
-        *c = cone(x, t);
+        *c = Cone::new(cone(x, t));
     }
-    sample_among(&cones[..targets.len()], rng)
+    let cones = &cones[..targets.len()];
+    sample_among(cones, cones.iter().map(|c| c.omc).sum(), rng)
 }
 
-/// `sample_cones` over the cones `cones` lists.
-fn sample_among(cones: &[(Vec3A, f64)], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
-    let total: f64 = cones.iter().map(|c| c.1).sum();
+/// `sample_cones` over `cones`, whose `1 - cos` add up to `total`.
+#[inline]
+fn sample_among(cones: &[Cone], total: f64, rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
     if total <= 0.0 {
         return None;
     }
     let mut pick = rng.random::<f64>() * total;
-    let &(axis, omc) = cones.iter().find(|c| {
-        pick -= c.1;
+    let c = cones.iter().find(|c| {
+        pick -= c.omc;
         pick < 0.0
     })?;
-    let one_minus_cos = rng.random::<f64>() * omc;
+    let one_minus_cos = rng.random::<f64>() * c.omc;
     let cos = 1.0 - one_minus_cos;
     let sin = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt() as f32;
     // the azimuth's sine and cosine in f32, as the direction is kept (libm's f64 sincos was
     // about 6 % of a glass_ball photon's instructions)
-    let (s, c) = ((2.0 * PI * rng.random::<f64>()) as f32).sin_cos();
-    let dir = to_frame(axis, Vec3A::new(sin * c, sin * s, cos as f32)).normalize();
+    let (s, co) = ((2.0 * PI * rng.random::<f64>()) as f32).sin_cos();
+    let (t, bt) = c.frame;
+    let dir = (t * (sin * co) + bt * (sin * s) + c.axis * cos as f32).normalize();
     // one cone holds all it draws
     let m = if cones.len() == 1 {
         1
     } else {
-        covering(cones.iter().copied(), dir)
+        covering(cones.iter().map(|c| (c.axis, c.omc)), dir)
     };
     Some((dir, 2.0 * PI * total / m as f64))
 }
@@ -490,7 +524,7 @@ pub struct WavefrontPoint {
 }
 
 /// Two unit vectors completing `w` (unit) to an orthonormal frame, in f64.
-fn frame(w: Vec3A) -> (DVec3, DVec3) {
+fn frame_f64(w: Vec3A) -> (DVec3, DVec3) {
     (
         to_frame(w, Vec3A::X).as_dvec3().normalize(),
         to_frame(w, Vec3A::Y).as_dvec3().normalize(),
