@@ -66,7 +66,6 @@ impl Light {
             Some(Aim::Directions(d)) => d.sample(rng),
             _ => sample_cones(position, targets, rng),
         };
-        let scale = |v: Vec3A, k: f64| [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k];
         match *self {
             Light::Point {
                 position,
@@ -75,7 +74,7 @@ impl Light {
                 let (dir, k) = from(position, rng)?;
                 Some((
                     Ray::new(position, dir, 0.0, f32::INFINITY),
-                    scale(intensity, k),
+                    scaled(intensity, k),
                 ))
             }
             Light::Spot {
@@ -90,7 +89,7 @@ impl Light {
                 (f > 0.0).then(|| {
                     (
                         Ray::new(position, dir, 0.0, f32::INFINITY),
-                        scale(intensity, k * f),
+                        scaled(intensity, k * f),
                     )
                 })
             }
@@ -105,7 +104,7 @@ impl Light {
                 let back = (x - world.center).dot(direction) + world.radius;
                 Some((
                     Ray::new(x - direction * back.max(0.0), direction, 0.0, f32::INFINITY),
-                    scale(irradiance, k),
+                    scaled(irradiance, k),
                 ))
             }
             Light::Sphere { sphere, radiance } => {
@@ -117,7 +116,7 @@ impl Light {
                 (cos > 0.0).then(|| {
                     (
                         Ray::new(offset_origin(y, n), dir, 0.0, f32::INFINITY),
-                        scale(radiance, k * cos * area),
+                        scaled(radiance, k * cos * area),
                     )
                 })
             }
@@ -131,10 +130,21 @@ impl Light {
                 (cos > 0.0).then(|| {
                     (
                         Ray::new(offset_origin(y, n), dir, 0.0, f32::INFINITY),
-                        scale(radiance, k * cos * quad.area() as f64),
+                        scaled(radiance, k * cos * quad.area() as f64),
                     )
                 })
             }
+        }
+    }
+
+    /// The flux estimate every photon `aimed_photon` gives shares, where they all share one:
+    /// a point light aimed into a single cone.
+    pub fn constant_flux(&self, aim: Option<&Aim>) -> Option<[f64; 3]> {
+        match (self, aim) {
+            (Light::Point { intensity, .. }, Some(Aim::Cones(c))) if c.cones.len() == 1 => {
+                (c.total > 0.0).then(|| scaled(*intensity, cone_weight(c.total, 1)))
+            }
+            _ => None,
         }
     }
 
@@ -180,7 +190,6 @@ impl Light {
                 cones_covering(position, targets, dir.as_vec3a()),
             ))
         };
-        let scale = |v: Vec3A, k: f64| [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k];
         match *self {
             Light::Point {
                 position,
@@ -190,7 +199,7 @@ impl Light {
                 let ray = Ray::new(position, dir.as_vec3a(), 0.0, f32::INFINITY);
                 Some(WavefrontPoint {
                     at: dir,
-                    ray: inside.then(|| (ray, scale(intensity, 1.0 / m as f64), m)),
+                    ray: inside.then(|| (ray, scaled(intensity, 1.0 / m as f64), m)),
                 })
             }
             Light::Spot {
@@ -205,7 +214,7 @@ impl Light {
                 let ray = Ray::new(position, dir.as_vec3a(), 0.0, f32::INFINITY);
                 Some(WavefrontPoint {
                     at: dir,
-                    ray: (inside && f > 0.0).then(|| (ray, scale(intensity, f / m as f64), m)),
+                    ray: (inside && f > 0.0).then(|| (ray, scaled(intensity, f / m as f64), m)),
                 })
             }
             Light::Directional {
@@ -222,7 +231,7 @@ impl Light {
                 Some(WavefrontPoint {
                     at,
                     ray: (x * x + y * y <= 1.0)
-                        .then(|| (ray, scale(irradiance, 1.0 / m as f64), m)),
+                        .then(|| (ray, scaled(irradiance, 1.0 / m as f64), m)),
                 })
             }
             Light::Sphere { .. } | Light::Quad { .. } => None,
@@ -467,7 +476,20 @@ fn sample_among(cones: &[Cone], total: f64, rng: &mut SmallRng) -> Option<(Vec3A
     } else {
         covering(cones.iter().map(|c| (c.axis, c.omc)), dir)
     };
-    Some((dir, 2.0 * PI * total / m as f64))
+    Some((dir, cone_weight(total, m)))
+}
+
+/// The weight (1 / pdf) of a direction `m` of the cones contain, drawn uniformly from cones
+/// whose `1 - cos` add up to `total`.
+#[inline]
+fn cone_weight(total: f64, m: usize) -> f64 {
+    2.0 * PI * total / m as f64
+}
+
+/// `v` per channel times `k`, in f64.
+#[inline]
+fn scaled(v: Vec3A, k: f64) -> [f64; 3] {
+    [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k]
 }
 
 /// How many of the cones from `x` toward `targets` contain the unit direction `dir` (at

@@ -27,6 +27,9 @@ pub(super) struct Emission<'a> {
     world: Sphere,
     /// Photons carry wavelengths (some glass disperses).
     spectral: bool,
+    /// Each light's quanta a photon, where all its photons carry the same (`constant_flux`
+    /// and no dispersion), worked out once.
+    constant: Vec<Option<[u64; 3]>>,
     /// The reference flux of the lights' aims over that of their cones toward `targets`: of
     /// the photons those cones would send, the share the aims keep (1 for caustic photons).
     pub(super) share: f64,
@@ -81,7 +84,7 @@ impl<'a> Emission<'a> {
             acc += w / wsum.max(f64::MIN_POSITIVE);
             acc
         });
-        Emission {
+        let mut emission = Emission {
             lights: &scene.lights,
             aims,
             targets,
@@ -95,12 +98,37 @@ impl<'a> Emission<'a> {
             }),
             world,
             spectral: scene.spectral,
+            constant: Vec::new(),
             share: if coned > 0.0 {
                 (kept / coned).min(1.0)
             } else {
                 1.0
             },
-        }
+        };
+        emission.constant = (0..scene.lights.len())
+            .map(|l| {
+                let flux = scene.lights[l].constant_flux(emission.aims[l].as_ref())?;
+                let prob = emission.probability(l);
+                (!emission.spectral && prob > 0.0)
+                    .then(|| emission.quanta(flux, Vec3A::ONE, prob))
+            })
+            .collect();
+        emission
+    }
+
+    /// The probability that a photon leaves light `l`.
+    #[inline]
+    fn probability(&self, l: usize) -> f64 {
+        self.cdf[l] - if l == 0 { 0.0 } else { self.cdf[l - 1] }
+    }
+
+    /// The quanta of flux estimate `flux` at spectral weights `w` from a light picked with
+    /// probability `prob`.
+    #[inline]
+    fn quanta(&self, flux: [f64; 3], w: Vec3A, prob: f64) -> [u64; 3] {
+        std::array::from_fn(|c| {
+            super::ledger::quanta((flux[c] * w[c] as f64 / prob / self.quantum[c]).min(1e18))
+        })
     }
 
     /// Whether any light shoots photons (not all are skipped, and some send flux toward
@@ -121,16 +149,17 @@ impl<'a> Emission<'a> {
             .iter()
             .position(|&c| u < c)
             .unwrap_or(self.cdf.len().saturating_sub(1));
-        let prob = self.cdf[l] - if l == 0 { 0.0 } else { self.cdf[l - 1] };
+        let prob = self.probability(l);
         if prob <= 0.0 {
             return None;
         }
         let (ray, flux) =
             self.lights[l].aimed_photon(&self.targets, self.aims[l].as_ref(), &self.world, rng)?;
         let (lambda, w) = crate::spectrum::sample(self.spectral, rng.random());
-        let quanta: [u64; 3] = std::array::from_fn(|c| {
-            super::ledger::quanta((flux[c] * w[c] as f64 / prob / self.quantum[c]).min(1e18))
-        });
+        let quanta = match self.constant[l] {
+            Some(q) => q,
+            None => self.quanta(flux, w, prob),
+        };
         (quanta != [0; 3]).then_some((ray, quanta, lambda))
     }
 }
