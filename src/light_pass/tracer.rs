@@ -228,7 +228,8 @@ impl PhotonTracer<'_> {
     }
 
     /// Traces the photons of batch `b` of `opts` from random stream `index`, handing each
-    /// landing to `land`.
+    /// landing to `land` (none where no light shoots: wavefronts stand in for them all, and
+    /// each batch has a stream of its own, so the others' photons stay the same).
     pub(super) fn batch(
         &self,
         opts: &LightPassOptions,
@@ -237,6 +238,9 @@ impl PhotonTracer<'_> {
         ledger: &mut Ledger,
         land: &mut dyn FnMut(Landing),
     ) {
+        if !self.emission.shoots() {
+            return;
+        }
         let mut rng = stream(opts.seed ^ LIGHT_SALT, index);
         for _ in b * BATCH..((b + 1) * BATCH).min(opts.photons) {
             self.photon(&mut rng, ledger, land);
