@@ -120,8 +120,13 @@ impl Polygon {
         0.5 * a.abs()
     }
 
-    /// The (u, v) bounds: [u0, v0, u1, v1].
+    /// The (u, v) bounds: [u0, v0, u1, v1]. (By plain comparisons, one instruction each:
+    /// `f64::min`'s NaN rule costs four more, and the vertices are never NaN.)
     fn bounds(&self) -> [f64; 4] {
+        let (lower, upper) = (
+            |a: f64, b: f64| if b < a { b } else { a },
+            |a: f64, b: f64| if b > a { b } else { a },
+        );
         self.v[..self.n].iter().fold(
             [
                 f64::INFINITY,
@@ -129,7 +134,14 @@ impl Polygon {
                 f64::NEG_INFINITY,
                 f64::NEG_INFINITY,
             ],
-            |b, p| [b[0].min(p.0), b[1].min(p.1), b[2].max(p.0), b[3].max(p.1)],
+            |b, p| {
+                [
+                    lower(b[0], p.0),
+                    lower(b[1], p.1),
+                    upper(b[2], p.0),
+                    upper(b[3], p.1),
+                ]
+            },
         )
     }
 }
@@ -227,16 +239,20 @@ fn descend(
     if poly.n == 0 {
         return;
     }
+    let leaf = |texel: usize, out: &mut Vec<(usize, f64)>| {
+        let area = poly.area();
+        if area > 0.0 {
+            out.push((first + texel, area));
+        }
+    };
+    // most pieces reach a leaf at once, and a leaf needs no bounds
+    if let Node::Leaf(texel) = tree.node(node) {
+        return leaf(texel, out);
+    }
     let b = poly.bounds();
     loop {
         let children = match tree.node(node) {
-            Node::Leaf(texel) => {
-                let area = poly.area();
-                if area > 0.0 {
-                    out.push((first + texel, area));
-                }
-                return;
-            }
+            Node::Leaf(texel) => return leaf(texel, out),
             Node::Inner(children) => children,
         };
         let r = cell.rect(tree.w, tree.h);
