@@ -279,7 +279,9 @@ fn descend(
         }
         let cells = cell.children();
         for (q, piece) in [&c00, &c10, &c01, &c11].into_iter().enumerate() {
-            descend(tree, first, children + q, cells[q], piece, out);
+            if piece.n > 0 {
+                descend(tree, first, children + q, cells[q], piece, out);
+            }
         }
         return;
     }
