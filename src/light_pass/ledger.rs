@@ -12,8 +12,11 @@ pub(super) fn quanta(x: f64) -> u64 {
     if x >= (1u64 << 52) as f64 {
         return x as u64;
     }
-    let t = x as u64;
-    t + (x - t as f64 >= 0.5) as u64
+    // in (0, 2^52) the signed conversions are exact, a single instruction each way (the
+    // unsigned ones take a dozen on x86-64, and `as` adds its saturation checks)
+    // SAFETY: x is finite and in (0, 2^52), so its integer part fits an i64
+    let t: i64 = unsafe { x.to_int_unchecked() };
+    (t + (x - t as f64 >= 0.5) as i64) as u64
 }
 
 /// Where the emitted flux went, in quanta per channel: emitted + roulette_gained equals
