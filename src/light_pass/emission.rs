@@ -109,8 +109,7 @@ impl<'a> Emission<'a> {
             .map(|l| {
                 let flux = scene.lights[l].constant_flux(emission.aims[l].as_ref())?;
                 let prob = emission.probability(l);
-                (!emission.spectral && prob > 0.0)
-                    .then(|| emission.quanta(flux, Vec3A::ONE, prob))
+                (!emission.spectral && prob > 0.0).then(|| emission.quanta(flux, Vec3A::ONE, prob))
             })
             .collect();
         emission
