@@ -138,11 +138,18 @@ impl Light {
     }
 
     /// The flux estimate every photon `aimed_photon` gives shares, where they all share one:
-    /// a point light aimed into a single cone.
+    /// a point light aimed into a single cone or into the cells of its cube map (indirect
+    /// photons), a directional light through the cells across its beam.
     pub fn constant_flux(&self, aim: Option<&Aim>) -> Option<[f64; 3]> {
         match (self, aim) {
             (Light::Point { intensity, .. }, Some(Aim::Cones(c))) if c.cones.len() == 1 => {
                 (c.total > 0.0).then(|| scaled(*intensity, cone_weight(c.total, 1)))
+            }
+            (Light::Point { intensity, .. }, Some(Aim::Directions(d))) => {
+                Some(scaled(*intensity, d.solid_angle()))
+            }
+            (Light::Directional { irradiance, .. }, Some(Aim::Beam(b))) => {
+                Some(scaled(*irradiance, b.area()))
             }
             _ => None,
         }
