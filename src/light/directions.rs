@@ -43,6 +43,9 @@ pub struct Directions {
     cells: Vec<u32>,
     /// Cumulative solid angle of the live cells (sr); the last is their total.
     cdf: Vec<f64>,
+    /// For each of as many equal slices of the total as there are cells, the first cell
+    /// whose cumulative solid angle passes the slice's start: where a draw's search starts.
+    guide: Vec<u32>,
 }
 
 impl Directions {
@@ -73,12 +76,31 @@ impl Directions {
                 cdf.push(total);
             }
         }
-        Directions { cells, cdf }
+        let n = cdf.len();
+        let guide = (0..n)
+            .map(|k| cdf.partition_point(|&c| c <= k as f64 * total / n as f64) as u32)
+            .collect();
+        Directions { cells, cdf, guide }
     }
 
     /// Solid angle of the live cells (sr).
     pub fn solid_angle(&self) -> f64 {
         self.cdf.last().copied().unwrap_or(0.0)
+    }
+
+    /// The first live cell whose cumulative solid angle passes `pick` (the last if none
+    /// does), from `pick`'s slice's guide: a step or two where a binary search took eleven.
+    fn cell_at(&self, pick: f64) -> usize {
+        let last = self.cdf.len() - 1;
+        let slice = (pick / self.solid_angle() * self.cdf.len() as f64) as usize;
+        let mut i = (self.guide[slice.min(last)] as usize).min(last);
+        while i > 0 && self.cdf[i - 1] > pick {
+            i -= 1;
+        }
+        while i < last && self.cdf[i] <= pick {
+            i += 1;
+        }
+        i
     }
 
     /// A unit direction uniform in the solid angle of the live cells and its weight 1 / pdf
@@ -88,11 +110,7 @@ impl Directions {
         if total <= 0.0 {
             return None;
         }
-        let pick = rng.random::<f64>() * total;
-        let i = self
-            .cdf
-            .partition_point(|&c| c <= pick)
-            .min(self.cdf.len() - 1);
+        let i = self.cell_at(rng.random::<f64>() * total);
         let (face, a0, b0) = cell_corner(self.cells[i]);
         // uniform in (a, b) has dw = da db / len^3: keeping a point with probability
         // (nearest len / len)^3 makes it uniform in solid angle
@@ -533,6 +551,32 @@ mod tests {
                 off <= cutoff as f64 + 2.0 * cell,
                 "{d}: {off} rad off the axis"
             );
+        }
+    }
+
+    #[test]
+    fn the_guided_search_finds_the_cell_a_binary_search_finds() {
+        // every cell live (inside a ball) and a few (toward a small one): picks at random,
+        // at each cell's bounds and just off them, and at both ends
+        let ball = |center: Vec3A, radius: f32| Piece::Ball(Sphere { center, radius });
+        let mut rng = SmallRng::seed_from_u64(3);
+        for dirs in [
+            Directions::new(Vec3A::new(0.1, 0.2, 0.0), &[ball(Vec3A::ZERO, 1.0)], None),
+            Directions::new(Vec3A::ZERO, &[ball(Vec3A::new(3.0, 1.0, 0.5), 0.4)], None),
+        ] {
+            let total = dirs.solid_angle();
+            let mut picks: Vec<f64> = (0..20_000).map(|_| rng.random::<f64>() * total).collect();
+            for &c in &dirs.cdf {
+                picks.extend([c, c.next_down(), c.next_up()]);
+            }
+            picks.extend([0.0, total]);
+            for pick in picks {
+                let want = dirs
+                    .cdf
+                    .partition_point(|&c| c <= pick)
+                    .min(dirs.cdf.len() - 1);
+                assert_eq!(dirs.cell_at(pick), want, "pick {pick} of {total}");
+            }
         }
     }
 }
