@@ -231,6 +231,10 @@ impl Accel {
             time,
             bary,
         });
+        // (without this, the movers' ray set-up was made for every ray, movers or none)
+        if self.movers.is_empty() {
+            return best;
+        }
         for (i, m) in self.movers.iter().enumerate() {
             let mut r = *ray;
             r.tmax = best.map_or(ray.tmax, |h| h.t);
