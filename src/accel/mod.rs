@@ -231,7 +231,7 @@ impl Accel {
             time,
             bary,
         });
-        // (without this, the movers' ray set-up was made for every ray, movers or none)
+        // no movers: none of their per-ray set-up (the compiler hoists it above the loop)
         if self.movers.is_empty() {
             return best;
         }

@@ -2,7 +2,8 @@
 
 use glam::Vec3A;
 
-/// Moves `p` off its surface along the unit normal `n` (toward the side `n` points to) by a
+/// Moves `p` off its surface along the unit normal `n` (finite, so its offsets lie within
+/// +-256 and convert exactly; toward the side `n` points to) by a
 /// few ULPs of its coordinates, after Wächter and Binder, "A Fast and Robust Method for Avoiding
 /// Self-Intersection" (Ray Tracing Gems, ch. 6). Scale-aware: works at any distance from the origin.
 #[inline]

@@ -137,9 +137,9 @@ impl Light {
         }
     }
 
-    /// The flux estimate every photon `aimed_photon` gives shares, where they all share one:
-    /// a point light aimed into a single cone or into the cells of its cube map (indirect
-    /// photons), a directional light through the cells across its beam.
+    /// The flux estimate shared by every photon `aimed_photon` draws, where they all share
+    /// one: a point light aimed into a single cone or into the cells of its cube map
+    /// (indirect photons), a directional light through the cells across its beam.
     pub fn constant_flux(&self, aim: Option<&Aim>) -> Option<[f64; 3]> {
         match (self, aim) {
             (Light::Point { intensity, .. }, Some(Aim::Cones(c))) if c.cones.len() == 1 => {
@@ -558,4 +558,69 @@ fn frame_f64(w: Vec3A) -> (DVec3, DVec3) {
         to_frame(w, Vec3A::X).as_dvec3().normalize(),
         to_frame(w, Vec3A::Y).as_dvec3().normalize(),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn a_constant_flux_is_the_flux_every_photon_carries() {
+        // a point light into one cone and into its cube map's cells, a directional light
+        // through its beam's cells: each photon's flux, bit for bit; a spot light (falloff)
+        // and a point light toward two targets (overlap) have none
+        let ball = Sphere {
+            center: Vec3A::new(0.2, 0.5, -0.1),
+            radius: 0.5,
+        };
+        let far = Sphere {
+            center: Vec3A::new(3.0, 0.5, 0.0),
+            radius: 0.3,
+        };
+        let world = Sphere {
+            center: Vec3A::ZERO,
+            radius: 6.0,
+        };
+        let point = Light::Point {
+            position: Vec3A::new(-1.2, 2.6, 0.8),
+            intensity: Vec3A::new(12.0, 7.0, 3.0),
+        };
+        let directional = Light::Directional {
+            direction: Vec3A::new(0.3, -1.0, 0.2).normalize(),
+            irradiance: Vec3A::new(2.0, 1.5, 0.7),
+        };
+        let pieces = [Piece::Ball(ball), Piece::Ball(far)];
+        let mut rng = SmallRng::seed_from_u64(9);
+        for (light, targets, pieces) in [
+            (&point, vec![ball], None),
+            (&point, vec![ball], Some(&pieces[..])),
+            (&directional, vec![ball], Some(&pieces[..])),
+        ] {
+            let aim = light.aim(&targets, pieces);
+            let flux = light.constant_flux(aim.as_ref()).expect("a constant flux");
+            for _ in 0..1000 {
+                if let Some((_, f)) = light.aimed_photon(&targets, aim.as_ref(), &world, &mut rng) {
+                    assert_eq!(f.map(f64::to_bits), flux.map(f64::to_bits));
+                }
+            }
+        }
+        let spot = Light::Spot {
+            position: Vec3A::new(-1.2, 2.6, 0.8),
+            axis: Vec3A::NEG_Y,
+            intensity: Vec3A::ONE,
+            cutoff: 0.6,
+            beam: 0.3,
+        };
+        let two = [ball, far];
+        assert!(
+            spot.constant_flux(spot.aim(&[ball], None).as_ref())
+                .is_none()
+        );
+        assert!(
+            point
+                .constant_flux(point.aim(&two, None).as_ref())
+                .is_none()
+        );
+    }
 }

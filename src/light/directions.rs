@@ -570,12 +570,24 @@ mod tests {
                 picks.extend([c, c.next_down(), c.next_up()]);
             }
             picks.extend([0.0, total]);
+            // and from guides that start each search too far on, or too early
+            let n = dirs.cdf.len() as u32;
+            let over = Directions {
+                guide: dirs.guide.iter().map(|&g| (g + 3).min(n - 1)).collect(),
+                ..dirs.clone()
+            };
+            let under = Directions {
+                guide: dirs.guide.iter().map(|&g| g.saturating_sub(3)).collect(),
+                ..dirs.clone()
+            };
             for pick in picks {
                 let want = dirs
                     .cdf
                     .partition_point(|&c| c <= pick)
                     .min(dirs.cdf.len() - 1);
-                assert_eq!(dirs.cell_at(pick), want, "pick {pick} of {total}");
+                for d in [&dirs, &over, &under] {
+                    assert_eq!(d.cell_at(pick), want, "pick {pick} of {total}");
+                }
             }
         }
     }

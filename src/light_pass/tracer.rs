@@ -228,8 +228,7 @@ impl PhotonTracer<'_> {
     }
 
     /// Traces the photons of batch `b` of `opts` from random stream `index`, handing each
-    /// landing to `land` (none where no light shoots: wavefronts stand in for them all, and
-    /// each batch has a stream of its own, so the others' photons stay the same).
+    /// landing to `land` (none where no light shoots: wavefronts stand in for them all).
     pub(super) fn batch(
         &self,
         opts: &LightPassOptions,

@@ -120,8 +120,9 @@ impl Polygon {
         0.5 * a.abs()
     }
 
-    /// The (u, v) bounds: [u0, v0, u1, v1]. (By plain comparisons, one instruction each:
-    /// `f64::min`'s NaN rule costs four more, and the vertices are never NaN.)
+    /// The (u, v) bounds: [u0, v0, u1, v1]. (By plain comparisons with the running bound
+    /// first, one instruction each: they drop a NaN vertex as `f64::min` does, which costs
+    /// four more.)
     fn bounds(&self) -> [f64; 4] {
         let (lower, upper) = (
             |a: f64, b: f64| if b < a { b } else { a },
