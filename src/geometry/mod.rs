@@ -80,6 +80,7 @@ impl Shape {
 
     /// Unit geometric normal at a point `p` on the surface (outward for closed shapes; by
     /// winding or edge order for triangles and quads).
+    #[inline]
     pub fn normal(&self, p: Vec3A) -> Vec3A {
         match self {
             Shape::Triangle(s) => s.normal(),

@@ -1,12 +1,14 @@
-//! Photons aimed at the specular objects: cones around their bounding spheres for point, spot
-//! and area lights, discs across the beam for directional lights. The light pass's emission.
+//! Photons aimed at the specular objects (the light pass's emission): how each light aims
+//! them (its cones or discs toward the targets, the cells of its cube map or beam), each
+//! photon's ray and flux, and the targets and pieces they aim at.
 
-use super::Light;
+use super::cones::{Cones, cone, cone_weight, sample_cones, sample_discs};
 use super::directions::{Beam, Directions, Piece};
+use super::{Light, scaled};
 use crate::accel::{Motion, PrimInfo};
 use crate::geometry::{Plane, Quad, Shape, Sphere, offset_origin};
-use crate::sampling::{to_frame, uniform_sphere};
-use glam::{DVec3, Vec3A};
+use crate::sampling::uniform_sphere;
+use glam::Vec3A;
 use obvhs::ray::Ray;
 use rand::{RngExt, rngs::SmallRng};
 use std::f64::consts::PI;
@@ -155,109 +157,6 @@ impl Light {
         }
     }
 
-    /// Whether `wavefront_point` covers this light: point, spot and directional lights, whose
-    /// caustics are deterministic functions of the emission direction or beam position.
-    pub fn has_wavefront(&self) -> bool {
-        matches!(
-            self,
-            Light::Point { .. } | Light::Spot { .. } | Light::Directional { .. }
-        )
-    }
-
-    /// Point (u, v) of the unit square on this light's wavefront toward `targets[target]`
-    /// (directional: from upstream of `world`), or None for lights without wavefronts and
-    /// for a cone too wide for its map (the light within 15 degrees of inside the target's
-    /// bounding sphere). Point and spot lights map the square onto the tangent plane of the
-    /// cone around the target (gnomonic: straight lines there are great circles, so a
-    /// triangle of the square is a spherical triangle of directions whose solid angle is
-    /// exact); directional lights map it onto the square across the beam around the disc
-    /// that covers the target (affine). Points outside the cone or the disc carry no ray.
-    pub fn wavefront_point(
-        &self,
-        targets: &[Sphere],
-        target: usize,
-        world: &Sphere,
-        (u, v): (f64, f64),
-    ) -> Option<WavefrontPoint> {
-        let (x, y) = (2.0 * u - 1.0, 2.0 * v - 1.0);
-        let t = &targets[target];
-        let cone_point = |position: Vec3A| {
-            let (axis, omc) = cone(position, t);
-            let cos_max = 1.0 - omc;
-            if cos_max < (75f64).to_radians().cos() {
-                return None;
-            }
-            let tan_max = (1.0 - cos_max * cos_max).sqrt() / cos_max;
-            let (axis, (t1, t2)) = (axis.as_dvec3(), frame_f64(axis));
-            let dir = (axis + (x * t1 + y * t2) * tan_max).normalize();
-            let inside = 1.0 - axis.dot(dir) <= omc * (1.0 + 1e-9);
-            Some((
-                dir,
-                inside,
-                cones_covering(position, targets, dir.as_vec3a()),
-            ))
-        };
-        match *self {
-            Light::Point {
-                position,
-                intensity,
-            } => {
-                let (dir, inside, m) = cone_point(position)?;
-                let ray = Ray::new(position, dir.as_vec3a(), 0.0, f32::INFINITY);
-                Some(WavefrontPoint {
-                    at: dir,
-                    ray: inside.then(|| (ray, scaled(intensity, 1.0 / m as f64), m)),
-                })
-            }
-            Light::Spot {
-                position,
-                axis,
-                intensity,
-                cutoff,
-                beam,
-            } => {
-                let (dir, inside, m) = cone_point(position)?;
-                let f = Light::spot_falloff(axis, cutoff, beam, dir.as_vec3a()) as f64;
-                let ray = Ray::new(position, dir.as_vec3a(), 0.0, f32::INFINITY);
-                Some(WavefrontPoint {
-                    at: dir,
-                    ray: (inside && f > 0.0).then(|| (ray, scaled(intensity, f / m as f64), m)),
-                })
-            }
-            Light::Directional {
-                direction,
-                irradiance,
-            } => {
-                let (t1, t2) = frame_f64(direction);
-                let r = t.radius as f64;
-                let at = t.center.as_dvec3() + (x * t1 + y * t2) * r;
-                let p = at.as_vec3a();
-                let m = discs_covering(targets, direction, p);
-                let back = (p - world.center).dot(direction) + world.radius;
-                let ray = Ray::new(p - direction * back.max(0.0), direction, 0.0, f32::INFINITY);
-                Some(WavefrontPoint {
-                    at,
-                    ray: (x * x + y * y <= 1.0)
-                        .then(|| (ray, scaled(irradiance, 1.0 / m as f64), m)),
-                })
-            }
-            Light::Sphere { .. } | Light::Quad { .. } => None,
-        }
-    }
-
-    /// The measure of the wavefront triangle whose corners are at `a`, `b`, `c`
-    /// (`WavefrontPoint::at`): the solid angle of the spherical triangle of directions from a
-    /// point or spot light (Van Oosterom and Strackee), the area across a directional beam.
-    pub fn wavefront_measure(&self, a: DVec3, b: DVec3, c: DVec3) -> f64 {
-        match self {
-            Light::Point { .. } | Light::Spot { .. } => {
-                let det = a.dot(b.cross(c)).abs();
-                2.0 * det.atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a))
-            }
-            _ => 0.5 * (b - a).cross(c - a).length(),
-        }
-    }
-
     /// A scale for the flux a light sends toward the targets (exact for point and directional
     /// lights, a rough bound for the others), or where a point or spot light's `aim` is
     /// directions or a beam's cells, into them; it sets the quantum and the light selection.
@@ -295,7 +194,7 @@ impl Light {
                 0.5 * quad.area() as f64 * cones(quad.origin + 0.5 * (quad.edge_u + quad.edge_v)),
             ),
         };
-        [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k]
+        scaled(v, k)
     }
 }
 
@@ -381,183 +280,6 @@ fn bounding_sphere<'a>(
             center: b.center(),
             radius: 0.5 * b.diagonal().length() * (1.0 + 1e-5),
         })
-}
-
-/// Solid angle (sr) and `1 - cos` of the half-angle of the cone from `x` around `s`
-/// (the whole sphere of directions when `x` is inside it).
-#[inline]
-fn cone(x: Vec3A, s: &Sphere) -> (Vec3A, f64) {
-    let v = s.center - x;
-    let d2 = v.length_squared() as f64;
-    let r2 = (s.radius as f64).powi(2);
-    if d2 <= r2 {
-        return (Vec3A::Z, 2.0);
-    }
-    let sin2 = r2 / d2;
-    let one_minus_cos = sin2 / (1.0 + (1.0 - sin2).sqrt());
-    (v / d2.sqrt() as f32, one_minus_cos)
-}
-
-/// A cone from a point around a target: its unit axis, `1 - cos` of its half-angle, and the
-/// frame about the axis its directions are drawn in.
-#[derive(Clone, Copy, Debug)]
-struct Cone {
-    axis: Vec3A,
-    omc: f64,
-    frame: (Vec3A, Vec3A),
-}
-
-impl Cone {
-    /// The cone of axis and `1 - cos` `(axis, omc)` (as `cone` gives them).
-    #[inline]
-    fn new((axis, omc): (Vec3A, f64)) -> Cone {
-        Cone {
-            axis,
-            omc,
-            frame: crate::sampling::frame(axis),
-        }
-    }
-}
-
-/// The cones from a point toward each target, and their total `1 - cos`. A point or spot
-/// light's are the same for every photon, so the light pass works them out once.
-#[derive(Clone, Debug)]
-pub struct Cones {
-    cones: Vec<Cone>,
-    total: f64,
-}
-
-impl Cones {
-    /// The cones from `x` toward `targets`.
-    pub fn new(x: Vec3A, targets: &[Sphere]) -> Self {
-        let cones: Vec<Cone> = targets.iter().map(|t| Cone::new(cone(x, t))).collect();
-        let total = cones.iter().map(|c| c.omc).sum();
-        Cones { cones, total }
-    }
-
-    /// A direction uniform in the union of the cones, with its weight 1 / pdf.
-    #[inline]
-    fn sample(&self, rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
-        sample_among(&self.cones, self.total, rng)
-    }
-}
-
-/// A direction from `x` uniform in the union of the cones toward `targets`, with its weight
-/// 1 / pdf (total solid angle over the number of cones that contain it). None if there is none.
-fn sample_cones(x: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
-    // each cone worked out once per draw, on the stack for the usual few targets
-    const STACK: usize = 8;
-    if targets.len() > STACK {
-        return Cones::new(x, targets).sample(rng);
-    }
-    let mut cones = [Cone::new((Vec3A::Z, 0.0)); STACK];
-    for (c, t) in cones.iter_mut().zip(targets) {
-        *c = Cone::new(cone(x, t));
-    }
-    let cones = &cones[..targets.len()];
-    sample_among(cones, cones.iter().map(|c| c.omc).sum(), rng)
-}
-
-/// `sample_cones` over `cones`, whose `1 - cos` add up to `total`.
-#[inline]
-fn sample_among(cones: &[Cone], total: f64, rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
-    if total <= 0.0 {
-        return None;
-    }
-    let mut pick = rng.random::<f64>() * total;
-    let c = cones.iter().find(|c| {
-        pick -= c.omc;
-        pick < 0.0
-    })?;
-    let one_minus_cos = rng.random::<f64>() * c.omc;
-    let cos = 1.0 - one_minus_cos;
-    let sin = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt() as f32;
-    // the azimuth's sine and cosine in f32, as the direction is kept (libm's f64 sincos was
-    // about 6 % of a glass_ball photon's instructions)
-    let (s, co) = ((2.0 * PI * rng.random::<f64>()) as f32).sin_cos();
-    let (t, bt) = c.frame;
-    let dir = (t * (sin * co) + bt * (sin * s) + c.axis * cos as f32).normalize();
-    // one cone holds all it draws
-    let m = if cones.len() == 1 {
-        1
-    } else {
-        covering(cones.iter().map(|c| (c.axis, c.omc)), dir)
-    };
-    Some((dir, cone_weight(total, m)))
-}
-
-/// The weight (1 / pdf) of a direction `m` of the cones contain, drawn uniformly from cones
-/// whose `1 - cos` add up to `total`.
-#[inline]
-fn cone_weight(total: f64, m: usize) -> f64 {
-    2.0 * PI * total / m as f64
-}
-
-/// `v` per channel times `k`, in f64.
-#[inline]
-fn scaled(v: Vec3A, k: f64) -> [f64; 3] {
-    [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k]
-}
-
-/// How many of the cones from `x` toward `targets` contain the unit direction `dir` (at
-/// least 1: the one it was drawn from).
-fn cones_covering(x: Vec3A, targets: &[Sphere], dir: Vec3A) -> usize {
-    covering(targets.iter().map(|t| cone(x, t)), dir)
-}
-
-/// How many of `cones` contain the unit direction `dir` (at least 1).
-fn covering(cones: impl Iterator<Item = (Vec3A, f64)>, dir: Vec3A) -> usize {
-    cones
-        .filter(|(a, omc)| 1.0 - a.dot(dir) as f64 <= omc * (1.0 + 1e-6) + 1e-12)
-        .count()
-        .max(1)
-}
-
-/// How many of the discs across a beam along `d` that cover `targets` contain the point `x`
-/// (at least 1).
-fn discs_covering(targets: &[Sphere], d: Vec3A, x: Vec3A) -> usize {
-    targets
-        .iter()
-        .filter(|s| {
-            let v = x - s.center;
-            (v - v.dot(d) * d).length() <= s.radius * (1.0 + 1e-6)
-        })
-        .count()
-        .max(1)
-}
-
-/// A point uniform in the union of the discs across a beam along `d` that cover `targets`,
-/// with its weight 1 / pdf (total area over the number of discs that contain it).
-fn sample_discs(d: Vec3A, targets: &[Sphere], rng: &mut SmallRng) -> Option<(Vec3A, f64)> {
-    let total: f64 = targets.iter().map(|t| (t.radius as f64).powi(2)).sum();
-    let mut pick = rng.random::<f64>() * total;
-    let t = targets.iter().find(|t| {
-        pick -= (t.radius as f64).powi(2);
-        pick < 0.0
-    })?;
-    let r = t.radius * rng.random::<f32>().sqrt();
-    let phi = std::f32::consts::TAU * rng.random::<f32>();
-    let x = t.center + to_frame(d, Vec3A::new(r * phi.cos(), r * phi.sin(), 0.0));
-    Some((x, PI * total / discs_covering(targets, d, x) as f64))
-}
-
-/// A point of a light's wavefront (`Light::wavefront_point`).
-#[derive(Clone, Copy, Debug)]
-pub struct WavefrontPoint {
-    /// Where it lies on the emission domain: the unit direction (point and spot lights) or
-    /// the point across the beam (directional lights).
-    pub at: DVec3,
-    /// Its ray, the light's flux density there (W/sr or W/m^2 per channel, shared among the
-    /// m targets' wavefronts that cover it) and m; None outside the cone or disc.
-    pub ray: Option<(Ray, [f64; 3], usize)>,
-}
-
-/// Two unit vectors completing `w` (unit) to an orthonormal frame, in f64.
-fn frame_f64(w: Vec3A) -> (DVec3, DVec3) {
-    (
-        to_frame(w, Vec3A::X).as_dvec3().normalize(),
-        to_frame(w, Vec3A::Y).as_dvec3().normalize(),
-    )
 }
 
 #[cfg(test)]

@@ -4,12 +4,16 @@
 //! A new kind of light is added here and nowhere else.
 
 mod aimed;
+mod cones;
 mod directions;
 mod emission;
 mod incident;
+mod wavefront_point;
 
-pub use aimed::{Aim, Cones, WavefrontPoint, geometry_pieces, specular_targets};
+pub use aimed::{Aim, geometry_pieces, specular_targets};
+pub use cones::Cones;
 pub use directions::{Beam, Directions, Piece};
+pub use wavefront_point::WavefrontPoint;
 
 use crate::geometry::{Quad, Sphere};
 use glam::Vec3A;
@@ -91,4 +95,10 @@ impl Light {
             _ => Vec3A::ZERO,
         }
     }
+}
+
+/// `v` per channel times `k`, in f64.
+#[inline]
+pub(super) fn scaled(v: Vec3A, k: f64) -> [f64; 3] {
+    [v.x as f64 * k, v.y as f64 * k, v.z as f64 * k]
 }
