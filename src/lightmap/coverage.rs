@@ -265,8 +265,10 @@ fn descend(
             _ => None,
         };
         if let (Some(x), Some(y)) = (side(b[0], b[2], mu), side(b[1], b[3], mv)) {
+            // (the child made in registers: picked from `children()`'s array, its words
+            // were read back wider than they were written, and the load stalled)
             node = children + x + 2 * y;
-            cell = cell.children()[x + 2 * y];
+            cell = cell.child(x + 2 * y);
             continue;
         }
         let (mut left, mut right) = (EMPTY, EMPTY);

@@ -50,11 +50,17 @@ pub struct Cell {
 impl Cell {
     /// Its four children, in node order.
     pub fn children(self) -> [Cell; 4] {
-        std::array::from_fn(|q| Cell {
+        std::array::from_fn(|q| self.child(q))
+    }
+
+    /// Its child `q` in node order (0 to 3: (0,0), (1,0), (0,1), (1,1)).
+    #[inline]
+    pub fn child(self, q: usize) -> Cell {
+        Cell {
             depth: self.depth + 1,
             x: 2 * self.x + (q as u32 & 1),
             y: 2 * self.y + (q as u32 >> 1),
-        })
+        }
     }
 
     /// Its (u0, v0, u1, v1) rectangle in a tree with `w` x `h` roots.
