@@ -46,6 +46,11 @@ pub struct Directions {
     /// For each of as many equal slices of the total as there are cells, the first cell
     /// whose cumulative solid angle passes the slice's start: where a draw's search starts.
     guide: Vec<u32>,
+    /// Slices per steradian (their count over the total): a draw's slice by one product.
+    slices_per_sr: f64,
+    /// Each live cell's acceptance bound: (nearest len^2)^(3/2), the least len^3 over the
+    /// cell, against which a draw's len^3 is judged (`sample`).
+    bounds: Vec<f64>,
 }
 
 impl Directions {
@@ -80,7 +85,15 @@ impl Directions {
         let guide = (0..n)
             .map(|k| cdf.partition_point(|&c| c <= k as f64 * total / n as f64) as u32)
             .collect();
-        Directions { cells, cdf, guide }
+        let bounds = cells.iter().map(|&id| acceptance_bound(id)).collect();
+        let slices_per_sr = if total > 0.0 { n as f64 / total } else { 0.0 };
+        Directions {
+            cells,
+            cdf,
+            guide,
+            slices_per_sr,
+            bounds,
+        }
     }
 
     /// Solid angle of the live cells (sr).
@@ -90,9 +103,11 @@ impl Directions {
 
     /// The first live cell whose cumulative solid angle passes `pick` (the last if none
     /// does), from `pick`'s slice's guide: a step or two where a binary search took eleven.
+    /// (The walks from the guide find that cell from any start, so the slice's rounding
+    /// does not matter.)
     fn cell_at(&self, pick: f64) -> usize {
         let last = self.cdf.len() - 1;
-        let slice = (pick / self.solid_angle() * self.cdf.len() as f64) as usize;
+        let slice = (pick * self.slices_per_sr) as usize;
         let mut i = (self.guide[slice.min(last)] as usize).min(last);
         while i > 0 && self.cdf[i - 1] > pick {
             i -= 1;
@@ -112,16 +127,13 @@ impl Directions {
         }
         let i = self.cell_at(rng.random::<f64>() * total);
         let (face, a0, b0) = cell_corner(self.cells[i]);
-        // uniform in (a, b) has dw = da db / len^3: keeping a point with probability
-        // (nearest len / len)^3 makes it uniform in solid angle
-        let nearest = |lo: f64| lo.max(-lo - SIDE).max(0.0);
-        let least = 1.0 + nearest(a0).powi(2) + nearest(b0).powi(2);
+        let bound = self.bounds[i];
         let (w, u, v) = FACES[face];
         loop {
             let a = a0 + SIDE * rng.random::<f64>();
             let b = b0 + SIDE * rng.random::<f64>();
             let len2 = 1.0 + a * a + b * b;
-            if rng.random::<f64>() * (len2 * len2.sqrt()) <= least * least.sqrt() {
+            if rng.random::<f64>() * (len2 * len2.sqrt()) <= bound {
                 return Some((((w + a * u + b * v) / len2.sqrt()).as_vec3a(), total));
             }
         }
@@ -143,6 +155,16 @@ fn cell_corner(id: u32) -> (usize, f64, f64) {
     let (face, rest) = (id / (CELLS * CELLS), id % (CELLS * CELLS));
     let at = |k: u32| -1.0 + k as f64 * SIDE;
     (face as usize, at(rest % CELLS), at(rest / CELLS))
+}
+
+/// The acceptance bound of cell `id`: uniform in (a, b) has dw = da db / len^3, so keeping a
+/// point with probability (nearest len / len)^3 makes it uniform in solid angle; this is the
+/// nearest len^3 (len^2 = 1 + a^2 + b^2 at the cell's point nearest the face's centre).
+fn acceptance_bound(id: u32) -> f64 {
+    let (_, a0, b0) = cell_corner(id);
+    let nearest = |lo: f64| lo.max(-lo - SIDE).max(0.0);
+    let least = 1.0 + nearest(a0).powi(2) + nearest(b0).powi(2);
+    least * least.sqrt()
 }
 
 /// The unit direction through (a, b) of `face`.
