@@ -2,8 +2,9 @@
 //! them (its cones or discs toward the targets, the cells of its cube map or beam), each
 //! photon's ray and flux, and the targets and pieces they aim at.
 
+use super::beam::Beam;
 use super::cones::{Cones, cone, cone_weight, sample_cones, sample_discs};
-use super::directions::{Beam, Directions, Piece};
+use super::directions::{Directions, Piece};
 use super::{Light, scaled};
 use crate::accel::{Motion, PrimInfo};
 use crate::geometry::{Plane, Quad, Shape, Sphere, offset_origin};

@@ -4,6 +4,7 @@
 //! A new kind of light is added here and nowhere else.
 
 mod aimed;
+mod beam;
 mod cones;
 mod directions;
 mod emission;
@@ -11,8 +12,9 @@ mod incident;
 mod wavefront_point;
 
 pub use aimed::{Aim, geometry_pieces, specular_targets};
+pub use beam::Beam;
 pub use cones::Cones;
-pub use directions::{Beam, Directions, Piece};
+pub use directions::{Directions, Piece};
 pub use wavefront_point::WavefrontPoint;
 
 use crate::geometry::{Quad, Sphere};
