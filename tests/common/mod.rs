@@ -24,6 +24,11 @@ pub fn render(scene: &Scene) -> Image {
     arvo::eye_pass::render(scene, None, &|| {})
 }
 
+/// The example scenes' folder, `scenes/`.
+pub fn scenes() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes")
+}
+
 /// A fresh empty directory under the system temp dir.
 pub fn temp_dir(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("arvo-test-{name}-{}", std::process::id()));
