@@ -71,6 +71,28 @@ pub fn shoot(
     arvo::light_pass::run(s, &opts, &|| {}).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The worst absolute difference between two per-pixel lists, and where.
+pub fn worst(got: &[f64], want: &[f64]) -> (f64, usize) {
+    got.iter()
+        .zip(want)
+        .map(|(a, b)| (a - b).abs())
+        .enumerate()
+        .fold(
+            (0.0, 0),
+            |(m, at), (i, d)| if d > m { (d, i) } else { (m, at) },
+        )
+}
+
+/// The irradiance each pixel of `s`'s eye pass shows from `e` (red channel x pi: white albedo,
+/// no lights).
+pub fn shown(s: &Scene, e: &arvo::lightmap::Irradiance) -> Vec<f64> {
+    let img = arvo::eye_pass::render(s, Some(e), &|| {});
+    img.pixels
+        .iter()
+        .map(|p| p.x as f64 * std::f64::consts::PI)
+        .collect()
+}
+
 /// The eye pass on `field`, one irradiance per texel of the scene's own layout.
 pub fn render_with(s: &Scene, field: Vec<glam::Vec3A>) -> Image {
     let e = arvo::lightmap::Irradiance::new(s.layout.clone(), field);
