@@ -1,11 +1,10 @@
 //! Where indirect photons can reach the scene's geometry: from a point, the cells of a cube
 //! map around it whose cones meet a bound of some object (`Piece`, `Directions`); across a
 //! directional light's beam, the cells of a square grid whose lines do (`Beam`, in
-//! `beam.rs`). So photons
-//! go only where there is something to hit. The tests are conservative (against bounding
-//! spheres, half-spaces for infinite planes, everything for unbounded objects), so every
-//! photon path that reaches geometry starts in a live cell and the photons stay unbiased;
-//! what they skip is empty space. (A beam is cut to the disc that covers the bounded
+//! `beam.rs`). So photons go only where there is something to hit. The tests are
+//! conservative (against bounding spheres, half-spaces for infinite planes, everything for
+//! unbounded objects), so every photon path that reaches geometry starts in a live cell and
+//! the photons stay unbiased; what they skip is empty space. (A beam is cut to the disc that covers the bounded
 //! geometry and the planes' lightmap regions, as the light pass has always cut it: an
 //! infinite plane under a directional light would take infinite power.)
 

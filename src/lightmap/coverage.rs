@@ -280,10 +280,9 @@ fn descend(
         if right.n > 0 {
             right.split::<1>(right.bounds(), mv, &mut c10, &mut c11);
         }
-        let cells = cell.children();
         for (q, piece) in [&c00, &c10, &c01, &c11].into_iter().enumerate() {
             if piece.n > 0 {
-                descend(tree, first, children + q, cells[q], piece, out);
+                descend(tree, first, children + q, cell.child(q), piece, out);
             }
         }
         return;
