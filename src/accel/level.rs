@@ -100,7 +100,7 @@ impl Level {
                 best = (back.tmax - STEP_BACK, slot);
             }
         } else if let Some(bvh) = &self.bvh
-            && let Some((t, slot)) = super::traverse::closest(bvh, back, |r, slot| {
+            && let Some((t, slot)) = super::traverse::closest(bvh, &self.shapes, back, |r, slot| {
                 nearer(&self.shapes[slot], r, &shear, &mut bary)
             })
         {
@@ -136,7 +136,9 @@ impl Level {
                 .any(|s| s.intersect(&back, &shear) < back.tmax);
         }
         self.bvh.as_ref().is_some_and(|bvh| {
-            super::traverse::any(bvh, back, |r, slot| self.shapes[slot].intersect(r, &shear))
+            super::traverse::any(bvh, &self.shapes, back, |r, slot| {
+                self.shapes[slot].intersect(r, &shear)
+            })
         })
     }
 }

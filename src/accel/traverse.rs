@@ -9,8 +9,9 @@ use obvhs::{cwbvh::CwBvh, cwbvh::node::CwBvhNode, ray::Ray};
 /// The nearest hit (t, primitive index in BVH order) of `ray` among the primitives `hit`
 /// measures (infinite where one misses), or None.
 #[inline]
-pub(super) fn closest(
+pub(super) fn closest<P>(
     bvh: &CwBvh,
+    prims: &[P],
     mut ray: Ray,
     mut hit: impl FnMut(&Ray, usize) -> f32,
 ) -> Option<(f32, u32)> {
@@ -18,31 +19,91 @@ pub(super) fn closest(
     let mut found = u32::MAX;
     let mut state = bvh.new_traversal(ray.direction);
     let mut node: &CwBvhNode;
-    obvhs::traverse!(bvh, node, state, child_hits(node, &ray, state.oct_inv4), {
-        let t = hit(&ray, state.primitive_id as usize);
-        if t < ray.tmax {
-            found = state.primitive_id;
-            ray.tmax = t;
+    obvhs::traverse!(
+        bvh,
+        node,
+        state,
+        fetched_hits(bvh, prims, node, &ray, state.oct_inv4),
+        {
+            let t = hit(&ray, state.primitive_id as usize);
+            if t < ray.tmax {
+                found = state.primitive_id;
+                ray.tmax = t;
+            }
         }
-    });
+    );
     (ray.tmax < tmax).then_some((ray.tmax, found))
 }
 
 /// Whether `ray` meets any of the primitives `hit` measures nearer than its `tmax`.
 #[inline]
-pub(super) fn any(bvh: &CwBvh, ray: Ray, mut hit: impl FnMut(&Ray, usize) -> f32) -> bool {
+pub(super) fn any<P>(
+    bvh: &CwBvh,
+    prims: &[P],
+    ray: Ray,
+    mut hit: impl FnMut(&Ray, usize) -> f32,
+) -> bool {
     let mut state = bvh.new_traversal(ray.direction);
     let mut node: &CwBvhNode;
     let mut met = false;
     'traversal: {
-        obvhs::traverse!(bvh, node, state, child_hits(node, &ray, state.oct_inv4), {
-            if hit(&ray, state.primitive_id as usize) < ray.tmax {
-                met = true;
-                break 'traversal;
+        obvhs::traverse!(
+            bvh,
+            node,
+            state,
+            fetched_hits(bvh, prims, node, &ray, state.oct_inv4),
+            {
+                if hit(&ray, state.primitive_id as usize) < ray.tmax {
+                    met = true;
+                    break 'traversal;
+                }
             }
-        });
+        );
     }
     met
+}
+
+/// `child_hits`, after asking the CPU to fetch what the hit children hold: an inner child's
+/// node, a leaf's primitives in `prims` (BVH order). The traversal visits them a few steps
+/// later, so their cache misses overlap the tests in between instead of stalling each step.
+#[inline(always)]
+fn fetched_hits<P>(bvh: &CwBvh, prims: &[P], node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+    let (hits, mut met) = child_hits_in_order(node, ray, oct_inv4);
+    while met != 0 {
+        let meta = node.child_meta[met.trailing_zeros() as usize] as u32;
+        met &= met - 1;
+        if meta & 0b11000 == 0b11000 {
+            // an inner child: its node follows those of the inner children before its slot
+            let below = node.imask as u32 & ((1 << ((meta & 31) - 24)) - 1);
+            prefetch(
+                bvh.nodes.as_ptr(),
+                (node.child_base_idx + below.count_ones()) as usize,
+            );
+        } else {
+            // a leaf: its primitives from `meta`'s offset, as many as its unary count has bits
+            let first = (node.primitive_base_idx + (meta & 31)) as usize;
+            for k in 0..(meta >> 5).count_ones() as usize {
+                prefetch(prims.as_ptr(), first + k);
+            }
+        }
+    }
+    hits
+}
+
+/// Asks the CPU to fetch the cache lines `items[i]` begins and ends in (a hint: it reads
+/// nothing, and any address is allowed).
+#[inline(always)]
+fn prefetch<T>(items: *const T, i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: prefetching is a hint; it reads nothing and faults on no address
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let at = items.wrapping_add(i).cast::<i8>();
+        _mm_prefetch::<_MM_HINT_T0>(at);
+        _mm_prefetch::<_MM_HINT_T0>(at.wrapping_add(size_of::<T>() - 1));
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (items, i);
 }
 
 /// Nearest distance a child box's entry may have (obvhs's traversal `EPSILON`).
@@ -50,9 +111,15 @@ pub(super) const NEAREST: f32 = 1e-4;
 
 /// The hit mask of `node`'s children along `ray` that obvhs's `CwBvhNode::intersect_ray`
 /// gives, bit for bit (the same products and sums of the same floats).
+#[cfg(test)]
+fn child_hits(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+    child_hits_in_order(node, ray, oct_inv4).0
+}
+
+/// `child_hits`, and the mask of the hit children in the node's own order (bit i: child i).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn child_hits(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+fn child_hits_in_order(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> (u32, u32) {
     use std::arch::x86_64::*;
     let scale = node.compute_extent() * ray.inv_direction;
     let offset = (Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
@@ -99,24 +166,24 @@ fn child_hits(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
             let tfar = _mm_min_ps(tfar, tmax);
             _mm_movemask_ps(_mm_cmple_ps(tmin, tfar)) as u32
         };
-        let mut met = mask(nx.0, ny.0, nz.0, fx.0, fy.0, fz.0)
+        let in_order = mask(nx.0, ny.0, nz.0, fx.0, fy.0, fz.0)
             | mask(nx.1, ny.1, nz.1, fx.1, fy.1, fz.1) << 4;
         let (child_bits, bit_index) = node.get_child_and_index_bits(oct_inv4);
-        let mut hits = 0;
+        let (mut hits, mut met) = (0, in_order);
         while met != 0 {
             let c = 8 * met.trailing_zeros();
             hits |= ((child_bits >> c) as u32 & 0xff) << ((bit_index >> c) as u32 & 0xff);
             met &= met - 1;
         }
-        hits
+        (hits, in_order)
     }
 }
 
-/// `child_hits` where there is no SSE2: obvhs's own test.
+/// `child_hits` where there is no SSE2: obvhs's own test, and no children to prefetch.
 #[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
-fn child_hits(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
-    node.intersect_ray(ray, oct_inv4)
+fn child_hits_in_order(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> (u32, u32) {
+    (node.intersect_ray(ray, oct_inv4), 0)
 }
 
 #[cfg(test)]
