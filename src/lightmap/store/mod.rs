@@ -4,6 +4,7 @@
 //! record per file and per layer (`records`) names the scene hash, photon count, photon
 //! streams, flux quantum, texel size, arvo version and each patch, with a checksum over all.
 
+mod compress;
 mod records;
 
 use super::quadtree::Quadtree;
@@ -192,7 +193,7 @@ pub fn write_patches(
         .insert(Text::from(records::FILE_RECORD), text(&record));
     let image = Image::from_layers(attrs, layers);
     crate::image_io::write_atomically(path, |tmp| {
-        compress(&image, tmp, rayon::current_num_threads()).map_err(|e| Error::Encode {
+        compress::write(&image, tmp).map_err(|e| Error::Encode {
             path: path.to_path_buf(),
             message: e.to_string(),
         })
@@ -210,46 +211,6 @@ fn padded<T: Default + Clone>(
         .map(f)
         .chain(std::iter::repeat_n(T::default(), pad))
         .collect()
-}
-
-/// Writes `image` to `tmp`, its blocks compressed on `threads` threads (exr's own parallel
-/// writer would take every core). Its ZIP blocks are in increasing line order, so the
-/// compressor writes them sorted: the bytes of a sequential write.
-fn compress(
-    image: &Image<Layers<AnyChannels<FlatSamples>>>,
-    tmp: &Path,
-    threads: usize,
-) -> exr::error::UnitResult {
-    use exr::block::writer::{ParallelBlocksCompressor, SequentialBlocksCompressor};
-    use exr::image::write::layers::{LayersWriter, WritableLayers};
-    let headers = image.write().infer_meta_data();
-    let layers = image.layer_data.create_writer(&headers);
-    let file = std::io::BufWriter::new(std::fs::File::create(tmp)?);
-    exr::block::write(file, headers, true, |meta, chunks| {
-        let blocks = meta.collect_ordered_block_data(|block| {
-            layers.extract_uncompressed_block(&meta.headers, block)
-        });
-        let pool = || rayon::ThreadPoolBuilder::new().num_threads(threads).build();
-        let parallel = match threads > 1 {
-            true => ParallelBlocksCompressor::new_with_thread_pool(&meta, &mut *chunks, pool),
-            false => None,
-        };
-        match parallel {
-            Some(mut compressor) => {
-                for (index, block) in blocks {
-                    compressor.add_block_to_compression_queue(index, block)?;
-                }
-                Ok(())
-            }
-            None => {
-                let mut compressor = SequentialBlocksCompressor::new(&meta, chunks);
-                for (index, block) in blocks {
-                    compressor.compress_block(index, block)?;
-                }
-                Ok(())
-            }
-        }
-    })
 }
 
 /// Reads a lightmap file: the lightmap, its patches and header. A corrupt, truncated or
