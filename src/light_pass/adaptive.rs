@@ -6,7 +6,7 @@
 //! the trees need both (on glass_ball at 65k vertices, caustic-pixel relMSE 0.012 against
 //! 0.040 from beams alone and 0.129 from photons alone).
 
-use super::tracer::Texels;
+use super::texels::Texels;
 use super::{BATCH, Ledger, LightPassOptions, Sources, shard_batches};
 use crate::lightmap::adaptive::{self, Adaptive, PilotPoint};
 use crate::lightmap::{Layout, Lighting};

@@ -14,6 +14,7 @@
 mod adaptive;
 mod emission;
 mod ledger;
+mod texels;
 mod tracer;
 mod wavefront;
 
@@ -25,7 +26,8 @@ use crate::lightmap::{Layout, Lighting};
 use crate::scene::Scene;
 use emission::Emission;
 use std::sync::Arc;
-use tracer::{PhotonTracer, Texels};
+use texels::Texels;
+use tracer::PhotonTracer;
 use wavefront::Wavefronts;
 
 pub use crate::lightmap::BATCH;

@@ -6,10 +6,11 @@
 
 use super::emission::Emission;
 use super::ledger::quanta;
+use super::texels::{Landings, Texels};
 use super::{BATCH, LIGHT_SALT, Ledger, LightPassOptions, ROULETTE_BELOW};
 use crate::accel::SurfaceHit;
 use crate::geometry::offset_origin;
-use crate::lightmap::{Layout, Lightmap};
+use crate::lightmap::Layout;
 use crate::sampling::{cosine_hemisphere, stream};
 use crate::scatter::{Transport, specular};
 use crate::scene::{Material, Scene};
@@ -17,151 +18,9 @@ use glam::Vec3A;
 use obvhs::ray::Ray;
 use rand::{RngExt, rngs::SmallRng};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
-/// Texel sums the photons of many threads add into.
-pub(super) struct Texels {
-    quanta: Vec<AtomicU64>,
-    counts: Vec<AtomicU32>,
-}
-
-/// `n` zeros as `A`s (atomics of the integer `T`), from zeroed memory: the system hands out
-/// untouched pages, so a run pays only for the texels its light reaches, not for the whole
-/// lightmap.
-///
-/// # Safety
-/// `A` must have the bit validity of `T` (its size and alignment are checked).
-unsafe fn zeroed<T: Copy + Default, A>(n: usize) -> Vec<A> {
-    const { assert!(size_of::<A>() == size_of::<T>() && align_of::<A>() == align_of::<T>()) };
-    let mut v = std::mem::ManuallyDrop::new(vec![T::default(); n]);
-    // SAFETY: A has T's size and alignment (checked) and, by the caller, its bit validity
-    unsafe { Vec::from_raw_parts(v.as_mut_ptr().cast(), v.len(), v.capacity()) }
-}
-
-impl Texels {
-    /// `texels` empty sums.
-    pub(super) fn new(texels: usize) -> Self {
-        Texels {
-            // SAFETY: AtomicU64 and AtomicU32 have the bit validity of u64 and u32
-            quanta: unsafe { zeroed::<u64, AtomicU64>(texels * 3) },
-            counts: unsafe { zeroed::<u32, AtomicU32>(texels) },
-        }
-    }
-
-    /// Adds one photon's quanta `n` to texel `t`.
-    #[inline]
-    fn add(&self, t: usize, n: [u64; 3]) {
-        self.deposit(t, n);
-        self.counts[t].fetch_add(1, Ordering::Relaxed);
-    }
-
-    /// Asks the CPU to fetch texel `t`'s sums into its cache (its 24 bytes of quanta may
-    /// straddle two lines).
-    #[inline]
-    fn prefetch(&self, t: usize) {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: prefetching is a hint; it reads nothing and faults on no address
-        unsafe {
-            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-            let q = self.quanta.as_ptr();
-            _mm_prefetch::<_MM_HINT_T0>(q.wrapping_add(3 * t).cast());
-            _mm_prefetch::<_MM_HINT_T0>(q.wrapping_add(3 * t + 2).cast());
-            _mm_prefetch::<_MM_HINT_T0>(self.counts.as_ptr().wrapping_add(t).cast());
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = t;
-    }
-
-    /// Adds quanta that no photon carried (a wavefront's) to texel `t`.
-    #[inline]
-    pub(super) fn deposit(&self, t: usize, n: [u64; 3]) {
-        for (sum, q) in self.quanta[3 * t..3 * t + 3].iter().zip(n) {
-            sum.fetch_add(q, Ordering::Relaxed);
-        }
-    }
-
-    /// The lightmap of the photons of `batches`.
-    pub(super) fn into_lightmap(
-        self,
-        scene_hash: u64,
-        quantum: [f64; 3],
-        opts: &LightPassOptions,
-        batches: std::ops::Range<u64>,
-    ) -> Lightmap {
-        let mut lightmap = Lightmap::new(scene_hash, quantum, 0);
-        lightmap.photons = batches
-            .clone()
-            .map(|b| ((b + 1) * BATCH).min(opts.photons) - b * BATCH)
-            .sum();
-        if !batches.is_empty() {
-            lightmap.batches = vec![(opts.seed, batches.start, batches.end)];
-        }
-        // the sums become the lightmap's in place (texels no photon reached stay untouched)
-        const { assert!(align_of::<AtomicU64>() == align_of::<[u64; 3]>()) };
-        let mut quanta = std::mem::ManuallyDrop::new(self.quanta);
-        assert!(quanta.len() == quanta.capacity() && quanta.len().is_multiple_of(3));
-        // SAFETY: the threads are done; AtomicU64 has u64's layout, and the allocation of
-        // 3n u64s is that of n [u64; 3] (same size and alignment)
-        lightmap.quanta = unsafe {
-            Vec::from_raw_parts(
-                quanta.as_mut_ptr().cast(),
-                quanta.len() / 3,
-                quanta.len() / 3,
-            )
-        };
-        let mut counts = std::mem::ManuallyDrop::new(self.counts);
-        // SAFETY: the threads are done; AtomicU32 has u32's size, alignment and bit validity
-        lightmap.counts = unsafe {
-            Vec::from_raw_parts(counts.as_mut_ptr().cast(), counts.len(), counts.capacity())
-        };
-        lightmap
-    }
-}
-
-/// Landings a `Gather` holds back (a power of two).
-const GATHER_DEPTH: usize = 32;
-
-/// One batch's landings on their way to the shared `Texels`: each texel's cache lines are
-/// fetched when its landing arrives and added to `GATHER_DEPTH` landings later, so the
-/// photon loop does not wait on memory at each atomic add; dropping it adds what it still
-/// holds. Integer sums: the order of the adds does not change them.
-struct Gather<'a> {
-    texels: &'a Texels,
-    pending: [(usize, [u64; 3]); GATHER_DEPTH],
-    /// Landings received.
-    received: usize,
-}
-
-impl<'a> Gather<'a> {
-    /// Nothing pending in front of `texels`.
-    fn new(texels: &'a Texels) -> Self {
-        Gather {
-            texels,
-            pending: [(0, [0; 3]); GATHER_DEPTH],
-            received: 0,
-        }
-    }
-
-    /// Adds one photon's quanta `n` to texel `t` (once `GATHER_DEPTH` more have arrived).
-    #[inline]
-    fn add(&mut self, t: usize, n: [u64; 3]) {
-        self.texels.prefetch(t);
-        let slot = &mut self.pending[self.received % GATHER_DEPTH];
-        if self.received >= GATHER_DEPTH {
-            self.texels.add(slot.0, slot.1);
-        }
-        *slot = (t, n);
-        self.received += 1;
-    }
-}
-
-impl Drop for Gather<'_> {
-    fn drop(&mut self) {
-        for &(t, n) in &self.pending[..self.received.min(GATHER_DEPTH)] {
-            self.texels.add(t, n);
-        }
-    }
-}
+/// Batches a round traces per thread before their landings are added.
+const ROUND_PER_THREAD: u64 = 16;
 
 /// Traces photons and books where their flux goes.
 #[derive(Clone, Copy)]
@@ -201,7 +60,9 @@ fn scaled(n: [u64; 3], f: Vec3A) -> [u64; 3] {
 
 impl PhotonTracer<'_> {
     /// Traces `batches` in parallel into `texels`, and this shard's part of the wavefronts;
-    /// their ledger.
+    /// their ledger. The batches go in rounds: each keeps its landings, sorted by stripe of
+    /// texels, and the round's landings are then added stripe by stripe, each stripe by one
+    /// thread (no atomic adds, and no cache line written by two threads at once).
     pub(super) fn shoot_into(
         &self,
         texels: &Texels,
@@ -209,22 +70,31 @@ impl PhotonTracer<'_> {
         batches: std::ops::Range<u64>,
         batch_done: &(dyn Fn() + Sync),
     ) -> Ledger {
-        batches
-            .into_par_iter()
-            .map(|b| {
-                let mut ledger = Ledger::default();
-                let mut gather = Gather::new(texels);
-                self.batch(opts, b, b, &mut ledger, &mut |l| {
-                    gather.add(self.layout.texel(l.patch, l.local, l.u, l.v), l.quanta)
-                });
-                drop(gather);
-                batch_done();
-                ledger
-            })
-            .reduce(Ledger::default, Ledger::add)
-            .add(self.wavefronts.map_or_else(Ledger::default, |w| {
-                w.splat(self.layout, texels, self.emission.quantum, opts)
-            }))
+        let round = ROUND_PER_THREAD * rayon::current_num_threads().max(1) as u64;
+        let mut ledger = Ledger::default();
+        let mut start = batches.start;
+        while start < batches.end {
+            let end = (start + round).min(batches.end);
+            let traced: Vec<(Ledger, Landings)> = (start..end)
+                .into_par_iter()
+                .map(|b| {
+                    let mut ledger = Ledger::default();
+                    let mut landings = Vec::new();
+                    self.batch(opts, b, b, &mut ledger, &mut |l| {
+                        landings.push((self.layout.texel(l.patch, l.local, l.u, l.v), l.quanta))
+                    });
+                    batch_done();
+                    (ledger, texels.sorted(landings))
+                })
+                .collect();
+            let landings: Vec<&Landings> = traced.iter().map(|(_, l)| l).collect();
+            texels.add_all(&landings);
+            ledger = traced.into_iter().fold(ledger, |sum, (l, _)| sum.add(l));
+            start = end;
+        }
+        ledger.add(self.wavefronts.map_or_else(Ledger::default, |w| {
+            w.splat(self.layout, texels, self.emission.quantum, opts)
+        }))
     }
 
     /// Traces the photons of batch `b` of `opts` from random stream `index`, handing each

@@ -20,7 +20,7 @@
 mod run;
 mod trace;
 
-use super::tracer::Texels;
+use super::texels::Texels;
 use super::{Ledger, LightPassOptions, shard_range};
 use crate::geometry::Sphere;
 use crate::lightmap::Layout;
