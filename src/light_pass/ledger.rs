@@ -50,6 +50,8 @@ pub struct Ledger {
     pub roulette_gained: [u128; 3],
     /// What the caustic wavefronts traced (counts, not flux).
     pub wavefront: super::WavefrontStats,
+    /// Rays the photons cast, one a step of a path (a count, not flux).
+    pub rays: u64,
 }
 
 impl Ledger {
@@ -69,6 +71,7 @@ impl Ledger {
             self.roulette_gained[c] += o.roulette_gained[c];
         }
         self.wavefront = self.wavefront.add(o.wavefront);
+        self.rays += o.rays;
         self
     }
 

@@ -131,6 +131,7 @@ impl PhotonTracer<'_> {
         let scene = self.scene;
         let mut diffuse_vertices = 0;
         for bounce in 0..scene.light.max_depth {
+            ledger.rays += 1;
             let Some(arrival) = scene.accel.arrive(&ray, time) else {
                 return Ledger::book(&mut ledger.escaped, n);
             };
