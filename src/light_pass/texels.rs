@@ -1,11 +1,11 @@
 //! The texel sums a light pass adds its photons into: a batch's landings sorted by stripe of
-//! texels, and a round of batches added stripe by stripe, one thread a stripe, so the photon
-//! loop makes no atomic adds and no two threads write one cache line at once. Integer sums:
-//! the order of the adds cannot change them.
+//! texels and added stripe by stripe, each stripe under its own lock, so the photon loop makes
+//! no atomic adds and no two threads write one stripe at once. Integer sums: the order of the
+//! adds cannot change them.
 
 use super::{BATCH, LightPassOptions};
 use crate::lightmap::Lightmap;
-use rayon::prelude::*;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
 /// Texels are split into at most 2^STRIPE_BITS stripes of consecutive indices.
@@ -24,6 +24,8 @@ pub(super) struct Texels {
     counts: Vec<AtomicU32>,
     /// Texel indices of a stripe share the bits above these.
     stripe_shift: u32,
+    /// A lock per stripe: held while a batch adds its landings there.
+    stripes: Vec<Mutex<()>>,
 }
 
 /// `n` zeros as `A`s (atomics of the integer `T`), from zeroed memory: the system hands out
@@ -42,11 +44,13 @@ unsafe fn zeroed<T: Copy + Default, A>(n: usize) -> Vec<A> {
 impl Texels {
     /// `texels` empty sums.
     pub(super) fn new(texels: usize) -> Self {
+        let shift = (usize::BITS - texels.leading_zeros()).saturating_sub(STRIPE_BITS);
         Texels {
             // SAFETY: AtomicU64 and AtomicU32 have the bit validity of u64 and u32
             quanta: unsafe { zeroed::<u64, AtomicU64>(texels * 3) },
             counts: unsafe { zeroed::<u32, AtomicU32>(texels) },
-            stripe_shift: (usize::BITS - texels.leading_zeros()).saturating_sub(STRIPE_BITS),
+            stripe_shift: shift,
+            stripes: (0..(texels >> shift) + 1).map(|_| Mutex::new(())).collect(),
         }
     }
 
@@ -97,7 +101,7 @@ impl Texels {
 
     /// Stripes the texels are split into.
     fn stripes(&self) -> usize {
-        (self.counts.len() >> self.stripe_shift) + 1
+        self.stripes.len()
     }
 
     /// `landings` sorted by stripe (a counting sort: the order within a stripe is kept).
@@ -122,27 +126,31 @@ impl Texels {
         }
     }
 
-    /// Adds every landing of `batches`, each stripe on one thread. No other adds may run
-    /// meanwhile: a texel's sums are read and written back, not added atomically.
-    pub(super) fn add_all(&self, batches: &[&Landings]) {
-        (0..self.stripes()).into_par_iter().for_each(|s| {
-            for b in batches {
-                for &(t, n) in &b.landings[b.starts[s]..b.starts[s + 1]] {
-                    // only this thread touches stripe s: plain loads and stores, no lock
-                    for (sum, q) in self.quanta[3 * t..3 * t + 3].iter().zip(n) {
-                        sum.store(
-                            sum.load(Ordering::Relaxed).wrapping_add(q),
-                            Ordering::Relaxed,
-                        );
-                    }
-                    let count = &self.counts[t];
-                    count.store(
-                        count.load(Ordering::Relaxed).wrapping_add(1),
+    /// Adds `batch`'s landings, stripe by stripe, each under its stripe's lock (the
+    /// wavefronts' `deposit`s must not run meanwhile: they add without it).
+    pub(super) fn add(&self, batch: &Landings) {
+        for (s, lock) in self.stripes.iter().enumerate() {
+            let mine = &batch.landings[batch.starts[s]..batch.starts[s + 1]];
+            if mine.is_empty() {
+                continue;
+            }
+            // a poisoned lock guards nothing that a panic could have left half-written
+            let _held = lock.lock().unwrap_or_else(|e| e.into_inner());
+            for &(t, n) in mine {
+                // only the holder of the stripe's lock writes it: plain loads and stores
+                for (sum, q) in self.quanta[3 * t..3 * t + 3].iter().zip(n) {
+                    sum.store(
+                        sum.load(Ordering::Relaxed).wrapping_add(q),
                         Ordering::Relaxed,
                     );
                 }
+                let count = &self.counts[t];
+                count.store(
+                    count.load(Ordering::Relaxed).wrapping_add(1),
+                    Ordering::Relaxed,
+                );
             }
-        });
+        }
     }
 }
 
@@ -153,7 +161,7 @@ mod tests {
     use rand::RngExt;
 
     #[test]
-    fn rounds_of_sorted_landings_add_every_quantum_to_its_texel() {
+    fn sorted_landings_add_every_quantum_to_its_texel() {
         let n = 100_000;
         let texels = Texels::new(n);
         assert!(texels.stripes() > 100, "{} stripes", texels.stripes());
@@ -188,9 +196,9 @@ mod tests {
                 sorted
             })
             .collect();
-        // two rounds, as the photon loop adds them
-        texels.add_all(&[&batches[0], &batches[1]]);
-        texels.add_all(&[&batches[2]]);
+        // from two threads at once, as the photon loop's batches add them
+        rayon::join(|| texels.add(&batches[0]), || texels.add(&batches[1]));
+        texels.add(&batches[2]);
         for (t, (q, count)) in expected.iter().enumerate() {
             let sums: Vec<u64> = (0..3)
                 .map(|c| texels.quanta[3 * t + c].load(Ordering::Relaxed))

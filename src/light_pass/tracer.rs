@@ -6,7 +6,7 @@
 
 use super::emission::Emission;
 use super::ledger::quanta;
-use super::texels::{Landings, Texels};
+use super::texels::Texels;
 use super::{BATCH, LIGHT_SALT, Ledger, LightPassOptions, ROULETTE_BELOW};
 use crate::accel::SurfaceHit;
 use crate::geometry::offset_origin;
@@ -18,9 +18,6 @@ use glam::Vec3A;
 use obvhs::ray::Ray;
 use rand::{RngExt, rngs::SmallRng};
 use rayon::prelude::*;
-
-/// Batches a round traces per thread before their landings are added.
-const ROUND_PER_THREAD: u64 = 16;
 
 /// Traces photons and books where their flux goes.
 #[derive(Clone, Copy)]
@@ -60,9 +57,8 @@ fn scaled(n: [u64; 3], f: Vec3A) -> [u64; 3] {
 
 impl PhotonTracer<'_> {
     /// Traces `batches` in parallel into `texels`, and this shard's part of the wavefronts;
-    /// their ledger. The batches go in rounds: each keeps its landings, sorted by stripe of
-    /// texels, and the round's landings are then added stripe by stripe, each stripe by one
-    /// thread (no atomic adds, and no cache line written by two threads at once).
+    /// their ledger. Each batch keeps its landings, sorted by stripe of texels, and adds them
+    /// once it is done, a stripe at a time (no atomic adds in the photon loop).
     pub(super) fn shoot_into(
         &self,
         texels: &Texels,
@@ -70,31 +66,22 @@ impl PhotonTracer<'_> {
         batches: std::ops::Range<u64>,
         batch_done: &(dyn Fn() + Sync),
     ) -> Ledger {
-        let round = ROUND_PER_THREAD * rayon::current_num_threads().max(1) as u64;
-        let mut ledger = Ledger::default();
-        let mut start = batches.start;
-        while start < batches.end {
-            let end = (start + round).min(batches.end);
-            let traced: Vec<(Ledger, Landings)> = (start..end)
-                .into_par_iter()
-                .map(|b| {
-                    let mut ledger = Ledger::default();
-                    let mut landings = Vec::new();
-                    self.batch(opts, b, b, &mut ledger, &mut |l| {
-                        landings.push((self.layout.texel(l.patch, l.local, l.u, l.v), l.quanta))
-                    });
-                    batch_done();
-                    (ledger, texels.sorted(landings))
-                })
-                .collect();
-            let landings: Vec<&Landings> = traced.iter().map(|(_, l)| l).collect();
-            texels.add_all(&landings);
-            ledger = traced.into_iter().fold(ledger, |sum, (l, _)| sum.add(l));
-            start = end;
-        }
-        ledger.add(self.wavefronts.map_or_else(Ledger::default, |w| {
-            w.splat(self.layout, texels, self.emission.quantum, opts)
-        }))
+        batches
+            .into_par_iter()
+            .map(|b| {
+                let mut ledger = Ledger::default();
+                let mut landings = Vec::new();
+                self.batch(opts, b, b, &mut ledger, &mut |l| {
+                    landings.push((self.layout.texel(l.patch, l.local, l.u, l.v), l.quanta))
+                });
+                texels.add(&texels.sorted(landings));
+                batch_done();
+                ledger
+            })
+            .reduce(Ledger::default, Ledger::add)
+            .add(self.wavefronts.map_or_else(Ledger::default, |w| {
+                w.splat(self.layout, texels, self.emission.quantum, opts)
+            }))
     }
 
     /// Traces the photons of batch `b` of `opts` from random stream `index`, handing each
