@@ -1,7 +1,9 @@
 //! Closest-hit and any-hit traversal of an obvhs `CwBvh`: obvhs's own `traverse!` loop (so the
 //! nodes and primitives are visited in its order, and every hit is the one its traversal
 //! finds), with a faster test of a node's eight quantized child boxes: their bytes widened to
-//! floats by SSE2 unpacks, eight at a time, where obvhs converts them one by one.
+//! floats by SSE2 unpacks, four at a time, or where the CPU has AVX2 all eight in one register
+//! (a second copy of the loop, compiled for AVX2 without FMA: the same hits). A node test also
+//! prefetches what its hit children hold.
 
 use glam::{UVec2, Vec3A};
 use obvhs::{cwbvh::CwBvh, cwbvh::node::CwBvhNode, ray::Ray};
@@ -10,6 +12,34 @@ use obvhs::{cwbvh::CwBvh, cwbvh::node::CwBvhNode, ray::Ray};
 /// measures (infinite where one misses), or None.
 #[inline]
 pub(super) fn closest<P>(
+    bvh: &CwBvh,
+    prims: &[P],
+    ray: Ray,
+    hit: impl FnMut(&Ray, usize) -> f32,
+) -> Option<(f32, u32)> {
+    closest_by::<false, P>(bvh, prims, ray, hit)
+}
+
+/// `closest`, its node tests eight children wide in AVX2 and the rest (the primitives' tests
+/// inlined into it) compiled for AVX2 too: the same floating-point operations in the same
+/// order (no FMA), so the same hits.
+///
+/// # Safety
+/// The CPU must have AVX2 (`is_x86_feature_detected!("avx2")`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn closest_avx2<P>(
+    bvh: &CwBvh,
+    prims: &[P],
+    ray: Ray,
+    hit: impl FnMut(&Ray, usize) -> f32,
+) -> Option<(f32, u32)> {
+    closest_by::<true, P>(bvh, prims, ray, hit)
+}
+
+/// `closest`, its node tests in AVX2 where `WIDE` (only in a function compiled for it).
+#[inline(always)]
+fn closest_by<const WIDE: bool, P>(
     bvh: &CwBvh,
     prims: &[P],
     mut ray: Ray,
@@ -23,7 +53,7 @@ pub(super) fn closest<P>(
         bvh,
         node,
         state,
-        fetched_hits(bvh, prims, node, &ray, state.oct_inv4),
+        fetched_hits::<WIDE, P>(bvh, prims, node, &ray, state.oct_inv4),
         {
             let t = hit(&ray, state.primitive_id as usize);
             if t < ray.tmax {
@@ -41,6 +71,32 @@ pub(super) fn any<P>(
     bvh: &CwBvh,
     prims: &[P],
     ray: Ray,
+    hit: impl FnMut(&Ray, usize) -> f32,
+) -> bool {
+    any_by::<false, P>(bvh, prims, ray, hit)
+}
+
+/// `any` compiled for AVX2, as `closest_avx2` is.
+///
+/// # Safety
+/// The CPU must have AVX2 (`is_x86_feature_detected!("avx2")`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn any_avx2<P>(
+    bvh: &CwBvh,
+    prims: &[P],
+    ray: Ray,
+    hit: impl FnMut(&Ray, usize) -> f32,
+) -> bool {
+    any_by::<true, P>(bvh, prims, ray, hit)
+}
+
+/// `any`, its node tests in AVX2 where `WIDE` (only in a function compiled for it).
+#[inline(always)]
+fn any_by<const WIDE: bool, P>(
+    bvh: &CwBvh,
+    prims: &[P],
+    ray: Ray,
     mut hit: impl FnMut(&Ray, usize) -> f32,
 ) -> bool {
     let mut state = bvh.new_traversal(ray.direction);
@@ -51,7 +107,7 @@ pub(super) fn any<P>(
             bvh,
             node,
             state,
-            fetched_hits(bvh, prims, node, &ray, state.oct_inv4),
+            fetched_hits::<WIDE, P>(bvh, prims, node, &ray, state.oct_inv4),
             {
                 if hit(&ray, state.primitive_id as usize) < ray.tmax {
                     met = true;
@@ -66,8 +122,22 @@ pub(super) fn any<P>(
 /// `child_hits`, after asking the CPU to fetch what the hit children hold: an inner child's
 /// node, a leaf's primitives in `prims` (BVH order). The traversal visits them a few steps
 /// later, so their cache misses overlap the tests in between instead of stalling each step.
+/// `WIDE`: the node test in AVX2 (only in a function compiled for it).
 #[inline(always)]
-fn fetched_hits<P>(bvh: &CwBvh, prims: &[P], node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
+fn fetched_hits<const WIDE: bool, P>(
+    bvh: &CwBvh,
+    prims: &[P],
+    node: &CwBvhNode,
+    ray: &Ray,
+    oct_inv4: u32,
+) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    let (hits, mut met) = match WIDE {
+        // SAFETY: WIDE only in closest_avx2 and any_avx2, called where the CPU has AVX2
+        true => unsafe { child_hits_avx2(node, ray, oct_inv4) },
+        false => child_hits_in_order(node, ray, oct_inv4),
+    };
+    #[cfg(not(target_arch = "x86_64"))]
     let (hits, mut met) = child_hits_in_order(node, ray, oct_inv4);
     while met != 0 {
         let meta = node.child_meta[met.trailing_zeros() as usize] as u32;
@@ -121,24 +191,10 @@ fn child_hits(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
 #[inline(always)]
 fn child_hits_in_order(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> (u32, u32) {
     use std::arch::x86_64::*;
-    let scale = node.compute_extent() * ray.inv_direction;
-    let offset = (Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
-    // the near and far planes of each axis, by the ray's direction
-    let d = ray.direction;
-    let (near_x, far_x) = match d.x < 0.0 {
-        true => (&node.child_max_x, &node.child_min_x),
-        false => (&node.child_min_x, &node.child_max_x),
-    };
-    let (near_y, far_y) = match d.y < 0.0 {
-        true => (&node.child_max_y, &node.child_min_y),
-        false => (&node.child_min_y, &node.child_max_y),
-    };
-    let (near_z, far_z) = match d.z < 0.0 {
-        true => (&node.child_max_z, &node.child_min_z),
-        false => (&node.child_min_z, &node.child_max_z),
-    };
+    let (scale, offset) = node_frame(node, ray);
+    let [(near_x, far_x), (near_y, far_y), (near_z, far_z)] = planes(node, ray.direction);
     // SAFETY: these intrinsics need SSE2 alone, which every x86-64 target has
-    unsafe {
+    let in_order = unsafe {
         // children 0-3 and 4-7 of an axis's planes, as floats (exact: they are bytes)
         let widen = |q: &[u8; 8]| {
             let zero = _mm_setzero_si128();
@@ -166,17 +222,76 @@ fn child_hits_in_order(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> (u32, u32)
             let tfar = _mm_min_ps(tfar, tmax);
             _mm_movemask_ps(_mm_cmple_ps(tmin, tfar)) as u32
         };
-        let in_order = mask(nx.0, ny.0, nz.0, fx.0, fy.0, fz.0)
-            | mask(nx.1, ny.1, nz.1, fx.1, fy.1, fz.1) << 4;
-        let (child_bits, bit_index) = node.get_child_and_index_bits(oct_inv4);
-        let (mut hits, mut met) = (0, in_order);
-        while met != 0 {
-            let c = 8 * met.trailing_zeros();
-            hits |= ((child_bits >> c) as u32 & 0xff) << ((bit_index >> c) as u32 & 0xff);
-            met &= met - 1;
-        }
-        (hits, in_order)
+        mask(nx.0, ny.0, nz.0, fx.0, fy.0, fz.0) | mask(nx.1, ny.1, nz.1, fx.1, fy.1, fz.1) << 4
+    };
+    (hit_bits(node, in_order, oct_inv4), in_order)
+}
+
+/// `child_hits_in_order` in AVX2: all eight children in one register, with the same
+/// products, sums, minima and maxima of the same floats as the SSE2 test (no FMA).
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn child_hits_avx2(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> (u32, u32) {
+    use std::arch::x86_64::*;
+    let (scale, offset) = node_frame(node, ray);
+    let [(near_x, far_x), (near_y, far_y), (near_z, far_z)] = planes(node, ray.direction);
+    // an axis's planes of the eight children as floats (exact: they are bytes), placed
+    let at = |q: &[u8; 8], s: f32, o: f32| {
+        let bytes = _mm_set_epi64x(0, i64::from_le_bytes(*q));
+        let q = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes));
+        _mm256_add_ps(_mm256_mul_ps(q, _mm256_set1_ps(s)), _mm256_set1_ps(o))
+    };
+    let (nx, fx) = (at(near_x, scale.x, offset.x), at(far_x, scale.x, offset.x));
+    let (ny, fy) = (at(near_y, scale.y, offset.y), at(far_y, scale.y, offset.y));
+    let (nz, fz) = (at(near_z, scale.z, offset.z), at(far_z, scale.z, offset.z));
+    let tmin = _mm256_max_ps(nx, _mm256_max_ps(ny, nz));
+    let tfar = _mm256_min_ps(fx, _mm256_min_ps(fy, fz));
+    let tmin = _mm256_max_ps(tmin, _mm256_set1_ps(NEAREST));
+    let tfar = _mm256_min_ps(tfar, _mm256_set1_ps(ray.tmax));
+    let in_order = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(tmin, tfar)) as u32;
+    (hit_bits(node, in_order, oct_inv4), in_order)
+}
+
+/// The scale and offset that turn `node`'s quantized child planes into distances along `ray`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn node_frame(node: &CwBvhNode, ray: &Ray) -> (Vec3A, Vec3A) {
+    let scale = node.compute_extent() * ray.inv_direction;
+    (
+        scale,
+        (Vec3A::from(node.p) - ray.origin) * ray.inv_direction,
+    )
+}
+
+/// `node`'s near and far child planes on each axis for a ray along `d`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn planes(node: &CwBvhNode, d: Vec3A) -> [(&[u8; 8], &[u8; 8]); 3] {
+    let by = |negative: bool, min, max| if negative { (max, min) } else { (min, max) };
+    [
+        by(d.x < 0.0, &node.child_min_x, &node.child_max_x),
+        by(d.y < 0.0, &node.child_min_y, &node.child_max_y),
+        by(d.z < 0.0, &node.child_min_z, &node.child_max_z),
+    ]
+}
+
+/// The traversal's hit mask (inner children in the high byte by the ray's octant, leaves'
+/// primitives below) of the children hit, `in_order` (bit i: child i).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn hit_bits(node: &CwBvhNode, in_order: u32, oct_inv4: u32) -> u32 {
+    let (child_bits, bit_index) = node.get_child_and_index_bits(oct_inv4);
+    let (mut hits, mut met) = (0, in_order);
+    while met != 0 {
+        let c = 8 * met.trailing_zeros();
+        hits |= ((child_bits >> c) as u32 & 0xff) << ((bit_index >> c) as u32 & 0xff);
+        met &= met - 1;
     }
+    hits
 }
 
 /// `child_hits` where there is no SSE2: obvhs's own test, and no children to prefetch.
@@ -195,6 +310,7 @@ mod tests {
 
     #[test]
     fn child_hits_are_obvhs_node_tests_bit_for_bit() {
+        // (and the AVX2 test the SSE2 one's, where the CPU has AVX2)
         // small boxes scattered in a cube, and rays of every kind through all the nodes:
         // random, axis-aligned (infinite inverses), with -0.0 components, short and long
         let mut rng = stream(3, 0);
@@ -228,7 +344,7 @@ mod tests {
         ] {
             rays.push((boxes[7].center() - 3.0 * d, d));
         }
-        let (mut tested, mut hit) = (0u64, 0u64);
+        let (mut tested, mut hit, mut avx2) = (0u64, 0u64, 0u64);
         for (k, &(o, d)) in rays.iter().enumerate() {
             let tmax = if k % 3 == 0 { 1.5 } else { f32::INFINITY };
             let ray = Ray::new(o, d, 0.0, tmax);
@@ -240,6 +356,13 @@ mod tests {
                     node.intersect_ray(&ray, oct),
                     "direction {d}, node {node:?}"
                 );
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU has AVX2
+                    let wide = unsafe { child_hits_avx2(node, &ray, oct) };
+                    assert_eq!(wide, child_hits_in_order(node, &ray, oct), "AVX2, {d}");
+                    avx2 += 1;
+                }
                 tested += 1;
                 hit += (ours != 0) as u64;
             }
@@ -250,5 +373,9 @@ mod tests {
             hit > 3 * rays.len() as u64,
             "{hit} of {tested} node tests hit"
         );
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            assert_eq!(avx2, tested);
+        }
     }
 }
