@@ -154,24 +154,24 @@ pub fn write_patches(
                     .insert(Text::from(records::PATCH_RECORD), text(record));
                 // adaptive texels fill their near-square image row by row, the rest zero
                 let pad = w * h - p.texels();
-                let f32s = |f: &dyn Fn(usize) -> f32| FlatSamples::F32(padded(&range, pad, f));
-                let u32s = |f: &dyn Fn(usize) -> u32| FlatSamples::U32(padded(&range, pad, f));
+                let (e, q) = (&e[range.clone()], &lightmap.quanta[range.clone()]);
+                let f32s = |v: Vec<f32>| FlatSamples::F32(v);
+                let u32s = |v: Vec<u32>| FlatSamples::U32(v);
                 let mut channels = vec![
-                    AnyChannel::new("R", f32s(&|t| e[t].x)),
-                    AnyChannel::new("G", f32s(&|t| e[t].y)),
-                    AnyChannel::new("B", f32s(&|t| e[t].z)),
-                    AnyChannel::new("area", f32s(&|t| areas[t])),
-                    AnyChannel::new("count", u32s(&|t| lightmap.counts[t])),
+                    AnyChannel::new("R", f32s(padded(e, pad, |v| v.x))),
+                    AnyChannel::new("G", f32s(padded(e, pad, |v| v.y))),
+                    AnyChannel::new("B", f32s(padded(e, pad, |v| v.z))),
+                    AnyChannel::new("area", f32s(padded(&areas[range.clone()], pad, |&a| a))),
+                    AnyChannel::new("count", u32s(padded(&lightmap.counts[range], pad, |&n| n))),
                 ];
                 for (c, name) in ["R", "G", "B"].iter().enumerate() {
-                    let q = &lightmap.quanta;
                     channels.push(AnyChannel::new(
                         format!("quanta.{name}.hi").as_str(),
-                        u32s(&|t| (q[t][c] >> 32) as u32),
+                        u32s(padded(q, pad, |q| (q[c] >> 32) as u32)),
                     ));
                     channels.push(AnyChannel::new(
                         format!("quanta.{name}.lo").as_str(),
-                        u32s(&|t| q[t][c] as u32),
+                        u32s(padded(q, pad, |q| q[c] as u32)),
                     ));
                 }
                 Layer::new(
@@ -200,17 +200,12 @@ pub fn write_patches(
     })
 }
 
-/// `f` of every texel of `range`, then `pad` zeros.
-fn padded<T: Default + Clone>(
-    range: &std::ops::Range<usize>,
-    pad: usize,
-    f: &dyn Fn(usize) -> T,
-) -> Vec<T> {
-    range
-        .clone()
-        .map(f)
-        .chain(std::iter::repeat_n(T::default(), pad))
-        .collect()
+/// `f` of every item, then `pad` zeros.
+fn padded<S, T: Default + Clone>(items: &[S], pad: usize, f: impl Fn(&S) -> T) -> Vec<T> {
+    let mut v = Vec::with_capacity(items.len() + pad);
+    v.extend(items.iter().map(f));
+    v.resize(items.len() + pad, T::default());
+    v
 }
 
 /// Reads a lightmap file: the lightmap, its patches and header. A corrupt, truncated or
