@@ -6,7 +6,8 @@
 //! casts and the scene's incoherent rays/s (`throughput`'s, on as many threads), and from
 //! them the rays' share of a photon's time: rays a photon x photons/s / rays/s. The rays are
 //! not the photons' own (they leave the camera's hits in random directions), so the share is
-//! an estimate.
+//! an estimate; the adaptive runs' share leaves out their pilots' rays (in their time, not in
+//! the ledger's count), so it runs low there.
 //!
 //! `cargo bench --bench light_pass [-- SCENE.toml ... | knot_1m]` (default: glass_ball, ring,
 //! glass_knot and the 1M-triangle knot).

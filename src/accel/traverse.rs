@@ -17,7 +17,8 @@ pub(super) fn closest<P>(
     ray: Ray,
     hit: impl FnMut(&Ray, usize) -> f32,
 ) -> Option<(f32, u32)> {
-    closest_by::<false, P>(bvh, prims, ray, hit)
+    // SAFETY: not WIDE: SSE2 alone, which every x86-64 target has
+    unsafe { closest_by::<false, P>(bvh, prims, ray, hit) }
 }
 
 /// `closest`, its node tests eight children wide in AVX2 and the rest (the primitives' tests
@@ -34,12 +35,16 @@ pub(super) unsafe fn closest_avx2<P>(
     ray: Ray,
     hit: impl FnMut(&Ray, usize) -> f32,
 ) -> Option<(f32, u32)> {
-    closest_by::<true, P>(bvh, prims, ray, hit)
+    // SAFETY: the caller vouches for AVX2
+    unsafe { closest_by::<true, P>(bvh, prims, ray, hit) }
 }
 
 /// `closest`, its node tests in AVX2 where `WIDE` (only in a function compiled for it).
+///
+/// # Safety
+/// Where `WIDE`, the CPU must have AVX2.
 #[inline(always)]
-fn closest_by<const WIDE: bool, P>(
+unsafe fn closest_by<const WIDE: bool, P>(
     bvh: &CwBvh,
     prims: &[P],
     mut ray: Ray,
@@ -53,7 +58,8 @@ fn closest_by<const WIDE: bool, P>(
         bvh,
         node,
         state,
-        fetched_hits::<WIDE, P>(bvh, prims, node, &ray, state.oct_inv4),
+        // SAFETY: where WIDE, this function's caller vouches for AVX2
+        unsafe { fetched_hits::<WIDE, P>(bvh, prims, node, &ray, state.oct_inv4) },
         {
             let t = hit(&ray, state.primitive_id as usize);
             if t < ray.tmax {
@@ -73,7 +79,8 @@ pub(super) fn any<P>(
     ray: Ray,
     hit: impl FnMut(&Ray, usize) -> f32,
 ) -> bool {
-    any_by::<false, P>(bvh, prims, ray, hit)
+    // SAFETY: not WIDE: SSE2 alone, which every x86-64 target has
+    unsafe { any_by::<false, P>(bvh, prims, ray, hit) }
 }
 
 /// `any` compiled for AVX2, as `closest_avx2` is.
@@ -88,12 +95,16 @@ pub(super) unsafe fn any_avx2<P>(
     ray: Ray,
     hit: impl FnMut(&Ray, usize) -> f32,
 ) -> bool {
-    any_by::<true, P>(bvh, prims, ray, hit)
+    // SAFETY: the caller vouches for AVX2
+    unsafe { any_by::<true, P>(bvh, prims, ray, hit) }
 }
 
 /// `any`, its node tests in AVX2 where `WIDE` (only in a function compiled for it).
+///
+/// # Safety
+/// Where `WIDE`, the CPU must have AVX2.
 #[inline(always)]
-fn any_by<const WIDE: bool, P>(
+unsafe fn any_by<const WIDE: bool, P>(
     bvh: &CwBvh,
     prims: &[P],
     ray: Ray,
@@ -107,7 +118,8 @@ fn any_by<const WIDE: bool, P>(
             bvh,
             node,
             state,
-            fetched_hits::<WIDE, P>(bvh, prims, node, &ray, state.oct_inv4),
+            // SAFETY: where WIDE, this function's caller vouches for AVX2
+            unsafe { fetched_hits::<WIDE, P>(bvh, prims, node, &ray, state.oct_inv4) },
             {
                 if hit(&ray, state.primitive_id as usize) < ray.tmax {
                     met = true;
@@ -119,12 +131,15 @@ fn any_by<const WIDE: bool, P>(
     met
 }
 
-/// `child_hits`, after asking the CPU to fetch what the hit children hold: an inner child's
+/// The node test (`child_hits_in_order`), after asking the CPU to fetch what the hit children hold: an inner child's
 /// node, a leaf's primitives in `prims` (BVH order). The traversal visits them a few steps
 /// later, so their cache misses overlap the tests in between instead of stalling each step.
 /// `WIDE`: the node test in AVX2 (only in a function compiled for it).
+///
+/// # Safety
+/// Where `WIDE`, the CPU must have AVX2.
 #[inline(always)]
-fn fetched_hits<const WIDE: bool, P>(
+unsafe fn fetched_hits<const WIDE: bool, P>(
     bvh: &CwBvh,
     prims: &[P],
     node: &CwBvhNode,
@@ -133,7 +148,7 @@ fn fetched_hits<const WIDE: bool, P>(
 ) -> u32 {
     #[cfg(target_arch = "x86_64")]
     let (hits, mut met) = match WIDE {
-        // SAFETY: WIDE only in closest_avx2 and any_avx2, called where the CPU has AVX2
+        // SAFETY: WIDE: the caller vouches for AVX2
         true => unsafe { child_hits_avx2(node, ray, oct_inv4) },
         false => child_hits_in_order(node, ray, oct_inv4),
     };
@@ -186,7 +201,8 @@ fn child_hits(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> u32 {
     child_hits_in_order(node, ray, oct_inv4).0
 }
 
-/// `child_hits`, and the mask of the hit children in the node's own order (bit i: child i).
+/// The traversal's hit mask of `node`'s children along `ray` (obvhs's `intersect_ray`, bit for
+/// bit), and the mask of the hit children in the node's own order (bit i: child i).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn child_hits_in_order(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> (u32, u32) {
@@ -294,7 +310,7 @@ fn hit_bits(node: &CwBvhNode, in_order: u32, oct_inv4: u32) -> u32 {
     hits
 }
 
-/// `child_hits` where there is no SSE2: obvhs's own test, and no children to prefetch.
+/// `child_hits_in_order` off x86-64: obvhs's own test, and no children to prefetch.
 #[cfg(not(target_arch = "x86_64"))]
 #[inline(always)]
 fn child_hits_in_order(node: &CwBvhNode, ray: &Ray, oct_inv4: u32) -> (u32, u32) {
@@ -344,7 +360,7 @@ mod tests {
         ] {
             rays.push((boxes[7].center() - 3.0 * d, d));
         }
-        let (mut tested, mut hit, mut avx2) = (0u64, 0u64, 0u64);
+        let (mut tested, mut hit) = (0u64, 0u64);
         for (k, &(o, d)) in rays.iter().enumerate() {
             let tmax = if k % 3 == 0 { 1.5 } else { f32::INFINITY };
             let ray = Ray::new(o, d, 0.0, tmax);
@@ -361,7 +377,6 @@ mod tests {
                     // SAFETY: the CPU has AVX2
                     let wide = unsafe { child_hits_avx2(node, &ray, oct) };
                     assert_eq!(wide, child_hits_in_order(node, &ray, oct), "AVX2, {d}");
-                    avx2 += 1;
                 }
                 tested += 1;
                 hit += (ours != 0) as u64;
@@ -373,9 +388,5 @@ mod tests {
             hit > 3 * rays.len() as u64,
             "{hit} of {tested} node tests hit"
         );
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            assert_eq!(avx2, tested);
-        }
     }
 }

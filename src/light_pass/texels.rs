@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 /// Texels are split into at most 2^STRIPE_BITS stripes of consecutive indices.
 const STRIPE_BITS: u32 = 8;
 
-/// A batch's landings (texel, quanta), sorted by stripe, and where each stripe's begin.
+/// A batch's landings (texel, quanta), sorted by stripe, and where each stripe begins.
 pub(super) struct Landings {
     landings: Vec<(usize, [u64; 3])>,
     /// `starts[s]..starts[s + 1]` are stripe `s`'s landings.

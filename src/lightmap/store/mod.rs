@@ -155,23 +155,27 @@ pub fn write_patches(
                 // adaptive texels fill their near-square image row by row, the rest zero
                 let pad = w * h - p.texels();
                 let (e, q) = (&e[range.clone()], &lightmap.quanta[range.clone()]);
-                let f32s = |v: Vec<f32>| FlatSamples::F32(v);
-                let u32s = |v: Vec<u32>| FlatSamples::U32(v);
                 let mut channels = vec![
-                    AnyChannel::new("R", f32s(padded(e, pad, |v| v.x))),
-                    AnyChannel::new("G", f32s(padded(e, pad, |v| v.y))),
-                    AnyChannel::new("B", f32s(padded(e, pad, |v| v.z))),
-                    AnyChannel::new("area", f32s(padded(&areas[range.clone()], pad, |&a| a))),
-                    AnyChannel::new("count", u32s(padded(&lightmap.counts[range], pad, |&n| n))),
+                    AnyChannel::new("R", FlatSamples::F32(padded(e, pad, |v| v.x))),
+                    AnyChannel::new("G", FlatSamples::F32(padded(e, pad, |v| v.y))),
+                    AnyChannel::new("B", FlatSamples::F32(padded(e, pad, |v| v.z))),
+                    AnyChannel::new(
+                        "area",
+                        FlatSamples::F32(padded(&areas[range.clone()], pad, |&a| a)),
+                    ),
+                    AnyChannel::new(
+                        "count",
+                        FlatSamples::U32(padded(&lightmap.counts[range], pad, |&n| n)),
+                    ),
                 ];
                 for (c, name) in ["R", "G", "B"].iter().enumerate() {
                     channels.push(AnyChannel::new(
                         format!("quanta.{name}.hi").as_str(),
-                        u32s(padded(q, pad, |q| (q[c] >> 32) as u32)),
+                        FlatSamples::U32(padded(q, pad, |q| (q[c] >> 32) as u32)),
                     ));
                     channels.push(AnyChannel::new(
                         format!("quanta.{name}.lo").as_str(),
-                        u32s(padded(q, pad, |q| q[c] as u32)),
+                        FlatSamples::U32(padded(q, pad, |q| q[c] as u32)),
                     ));
                 }
                 Layer::new(
