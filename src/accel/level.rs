@@ -214,10 +214,8 @@ fn stepped_back(ray: &Ray) -> Ray {
 #[inline]
 fn positive_zeros(ray: &Ray) -> Ray {
     let d = ray.direction;
-    if d.to_array()
-        .iter()
-        .any(|c| c.to_bits() == (-0.0f32).to_bits())
-    {
+    // a -0.0 component: one equal to zero whose sign bit is set
+    if d.cmpeq(Vec3A::ZERO).bitmask() & d.is_negative_bitmask() != 0 {
         Ray::new(ray.origin, d + Vec3A::ZERO, ray.tmin, ray.tmax)
     } else {
         *ray
