@@ -70,7 +70,8 @@ impl PhotonTracer<'_> {
             .into_par_iter()
             .map(|b| {
                 let mut ledger = Ledger::default();
-                let mut landings = Vec::new();
+                // a caustic photon lands once at most (indirect ones may land more often)
+                let mut landings = Vec::with_capacity(BATCH as usize);
                 self.batch(opts, b, b, &mut ledger, &mut |l| {
                     landings.push((self.layout.texel(l.patch, l.local, l.u, l.v), l.quanta))
                 });

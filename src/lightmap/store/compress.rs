@@ -56,19 +56,28 @@ pub(super) fn write(
                 })
                 .collect();
             before = window.last().map(|(_, b)| b.clone());
+            // a chunk is kept for the block after it only where that one repeats it (the
+            // window's last, for the next window's first)
+            let kept: Vec<bool> = (1..=window.len())
+                .map(|k| repeat.get(k).copied().unwrap_or(true))
+                .collect();
             let at: Vec<(usize, BlockIndex)> = window.iter().map(|(i, b)| (*i, b.index)).collect();
             let compressed: Vec<Option<exr::error::Result<Chunk>>> = (window.into_par_iter())
                 .zip(repeat)
                 .map(|((_, block), r)| (!r).then(|| zipped(block, &meta.headers, LEVEL)))
                 .collect();
-            for ((i, index), chunk) in at.into_iter().zip(compressed) {
+            for (((i, index), chunk), keep) in at.into_iter().zip(compressed).zip(kept) {
                 let chunk = match (chunk, &written) {
                     (Some(chunk), _) => chunk?,
                     (None, Some((from, chunk))) => moved(chunk, from, &index),
                     (None, None) => unreachable!("the first block repeats none"),
                 };
-                chunks.write_chunk(i, chunk.clone())?;
-                written = Some((index, chunk));
+                if keep {
+                    chunks.write_chunk(i, chunk.clone())?;
+                    written = Some((index, chunk));
+                } else {
+                    chunks.write_chunk(i, chunk)?;
+                }
             }
         }
     })
