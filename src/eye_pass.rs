@@ -8,7 +8,7 @@ use crate::footprint::{self, Sight};
 use crate::geometry::offset_origin;
 use crate::image_io::Image;
 use crate::lightmap::Irradiance;
-use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
+use crate::optics::{Interface, beer_lambert, reflect};
 use crate::ray_differential::Differential;
 use crate::sampling::{FIRST_LIGHT_DIM, LENS_DIM, PathSample, PixelSampler, stream};
 use crate::scene::FilmRays;
@@ -176,9 +176,10 @@ impl EyePass<'_> {
                 }
                 let eta = if front { ior } else { 1.0 / ior }; // n_transmitted / n_incident
                 // a refraction the shading normal bends below the surface reflects instead, as TIR
-                let t = refract(d, ns, eta).filter(|t| t.dot(ng) < 0.0);
+                let interface = Interface::new(d, ns, eta);
+                let t = interface.refracted().filter(|t| t.dot(ng) < 0.0);
                 let f = if t.is_some() {
-                    fresnel_dielectric((-d.dot(ns)).max(0.0), eta)
+                    interface.fresnel()
                 } else {
                     1.0
                 };

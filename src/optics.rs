@@ -14,14 +14,7 @@ pub fn reflect(d: Vec3A, n: Vec3A) -> Vec3A {
 #[inline]
 pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
     let cos_i = cos_i.clamp(0.0, 1.0);
-    let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
-    if sin2_t >= 1.0 {
-        return 1.0;
-    }
-    let cos_t = (1.0 - sin2_t).sqrt();
-    let rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
-    let rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
-    0.5 * (rs * rs + rp * rp)
+    snell(cos_i, eta).map_or(1.0, |cos_t| reflectance(cos_i, cos_t, eta))
 }
 
 /// Snell refraction of unit direction `d` through a surface with unit normal `n` facing the
@@ -30,12 +23,84 @@ pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
 #[inline]
 pub fn refract(d: Vec3A, n: Vec3A, eta: f32) -> Option<Vec3A> {
     let cos_i = -d.dot(n);
+    snell(cos_i, eta).map(|cos_t| refracted(d, n, eta, cos_i, cos_t))
+}
+
+/// Light along unit `d` meeting a dielectric interface of unit normal `n` (facing `d`'s side)
+/// and relative index `eta`: its Fresnel reflectance and its refracted direction, with Snell's
+/// law worked out once for both (the same floats `fresnel_dielectric` at `(-d.n).max(0)` and
+/// `refract` give one by one).
+#[derive(Clone, Copy, Debug)]
+pub struct Interface {
+    d: Vec3A,
+    n: Vec3A,
+    eta: f32,
+    /// `-d.n`, as `refract` takes it.
+    cos_i: f32,
+    /// `cos_i` in [0, 1], as `fresnel_dielectric` takes it.
+    cos_clamped: f32,
+    /// Snell's cosine of the refracted angle at `cos_clamped`; None under total internal
+    /// reflection.
+    cos_t: Option<f32>,
+}
+
+impl Interface {
+    /// Light along `d` at normal `n`, index ratio `eta` (n_transmitted / n_incident).
+    #[inline]
+    pub fn new(d: Vec3A, n: Vec3A, eta: f32) -> Self {
+        let cos_i = -d.dot(n);
+        let cos_clamped = cos_i.max(0.0).clamp(0.0, 1.0);
+        Interface {
+            d,
+            n,
+            eta,
+            cos_i,
+            cos_clamped,
+            cos_t: snell(cos_clamped, eta),
+        }
+    }
+
+    /// The Fresnel reflectance (1 under total internal reflection).
+    #[inline]
+    pub fn fresnel(&self) -> f32 {
+        (self.cos_t).map_or(1.0, |cos_t| reflectance(self.cos_clamped, cos_t, self.eta))
+    }
+
+    /// The refracted unit direction; None under total internal reflection.
+    #[inline]
+    pub fn refracted(&self) -> Option<Vec3A> {
+        // Snell's cosine at the unclamped cosine, where clamping changed it
+        let cos_t = match self.cos_i == self.cos_clamped {
+            true => self.cos_t,
+            false => snell(self.cos_i, self.eta),
+        };
+        cos_t.map(|cos_t| refracted(self.d, self.n, self.eta, self.cos_i, cos_t))
+    }
+}
+
+/// Snell's law: the cosine of the refracted angle at incident cosine `cos_i` and index ratio
+/// `eta`; None under total internal reflection.
+#[inline]
+fn snell(cos_i: f32, eta: f32) -> Option<f32> {
     let sin2_t = (1.0 - cos_i * cos_i) / (eta * eta);
     if sin2_t >= 1.0 {
         return None;
     }
-    let cos_t = (1.0 - sin2_t).sqrt();
-    Some((d / eta + (cos_i / eta - cos_t) * n).normalize())
+    Some((1.0 - sin2_t).sqrt())
+}
+
+/// The unpolarised Fresnel reflectance at incident and refracted cosines `cos_i`, `cos_t`.
+#[inline]
+fn reflectance(cos_i: f32, cos_t: f32, eta: f32) -> f32 {
+    let rs = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    let rp = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    0.5 * (rs * rs + rp * rp)
+}
+
+/// The refracted unit direction of `d` at normal `n`, from Snell's cosines.
+#[inline]
+fn refracted(d: Vec3A, n: Vec3A, eta: f32, cos_i: f32, cos_t: f32) -> Vec3A {
+    (d / eta + (cos_i / eta - cos_t) * n).normalize()
 }
 
 /// Beer–Lambert transmittance over `distance` metres with `absorption` per metre (per channel).

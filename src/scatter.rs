@@ -3,7 +3,7 @@
 //! reflection and refraction (total internal reflection included), Beer–Lambert absorption.
 
 use crate::accel::Arrival;
-use crate::optics::{beer_lambert, fresnel_dielectric, reflect, refract};
+use crate::optics::{Interface, beer_lambert, reflect};
 use crate::scene::Material;
 use glam::Vec3A;
 
@@ -67,18 +67,20 @@ pub fn specular_branches(
             cauchy,
         } => {
             let (eta, att, scale) = dielectric(ior, absorption, cauchy, at, lambda, transport);
+            let interface = Interface::new(d, ns, eta);
             Some(Branches {
                 reflected: Bounce {
                     dir: reflect(d, ns),
                     weight: att,
                 },
-                refracted: refract(d, ns, eta)
+                refracted: interface
+                    .refracted()
                     .filter(|t| t.dot(ng) < 0.0)
                     .map(|t| Bounce {
                         dir: t,
                         weight: att * scale,
                     }),
-                fresnel: fresnel_dielectric((-d.dot(ns)).max(0.0), eta),
+                fresnel: interface.fresnel(),
             })
         }
         Material::Diffuse { .. } | Material::Emitter { .. } => None,
@@ -134,8 +136,9 @@ pub fn specular(
     };
     let (eta, att, scale) = dielectric(ior, absorption, cauchy, at, lambda, transport);
     let ns = at.ns;
-    if u >= fresnel_dielectric((-d.dot(ns)).max(0.0), eta)
-        && let Some(t) = refract(d, ns, eta).filter(|t| t.dot(at.ng) < 0.0)
+    let interface = Interface::new(d, ns, eta);
+    if u >= interface.fresnel()
+        && let Some(t) = interface.refracted().filter(|t| t.dot(at.ng) < 0.0)
     {
         return Some(Bounce {
             dir: t,
