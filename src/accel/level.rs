@@ -12,11 +12,25 @@ use obvhs::{
 };
 use std::time::Duration;
 
+/// A shape on a cache line of its own: a mesh's triangle test reads one line, not two.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(super) struct Line(pub(super) Shape);
+const _: () = assert!(size_of::<Shape>() <= 64);
+
+impl std::ops::Deref for Line {
+    type Target = Shape;
+    #[inline(always)]
+    fn deref(&self) -> &Shape {
+        &self.0
+    }
+}
+
 /// A BVH over some shapes, with the unbounded ones beside it.
 pub(super) struct Level {
     pub(super) bvh: Option<CwBvh>,
-    /// Shapes in BVH order, followed by the unbounded ones.
-    pub(super) shapes: Vec<Shape>,
+    /// Shapes in BVH order, followed by the unbounded ones, a cache line each.
+    pub(super) shapes: Vec<Line>,
     pub(super) info: Vec<PrimInfo>,
     pub(super) bounded: usize,
     /// At most `FEW` bounded shapes and no distance field among them: tested one by one.
@@ -50,12 +64,12 @@ impl Level {
             Some(b) => b.primitive_indices.iter().map(|&i| i as usize).collect(),
             None => Vec::new(),
         };
-        let mut shapes: Vec<Shape> = order.iter().map(|&i| bounded[i].0).collect();
+        let mut shapes: Vec<Line> = order.iter().map(|&i| Line(bounded[i].0)).collect();
         let mut info: Vec<PrimInfo> = order.iter().map(|&i| bounded[i].1).collect();
         let n_bounded = shapes.len();
-        let few = n_bounded <= FEW && !shapes.iter().any(|s| matches!(s, Shape::Sdf(_)));
-        let triangles = shapes.iter().any(|s| matches!(s, Shape::Triangle(_)));
-        shapes.extend(unbounded.iter().map(|p| p.0));
+        let few = n_bounded <= FEW && !shapes.iter().any(|s| matches!(s.0, Shape::Sdf(_)));
+        let triangles = shapes.iter().any(|s| matches!(s.0, Shape::Triangle(_)));
+        shapes.extend(unbounded.iter().map(|p| Line(p.0)));
         info.extend(unbounded.iter().map(|p| p.1));
         Level {
             bvh,

@@ -345,7 +345,7 @@ impl Accel {
     /// `surface` in `level`'s frame (always inlined, as `arrive` is).
     #[inline(always)]
     fn level_surface(&self, level: &Level, ray: &Ray, hit: &Hit) -> SurfaceHit {
-        let shape = &level.shapes[hit.slot as usize];
+        let shape: &Shape = &level.shapes[hit.slot as usize];
         let info = level.info[hit.slot as usize];
         let along = ray.origin + ray.direction * hit.t;
         let (p, ng, ns) = match shape {
