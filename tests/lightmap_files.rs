@@ -1,7 +1,7 @@
 //! Stored lightmaps through the `arvo` binary: shards in any order and runs of other seeds
 //! merge exactly, with fixed and adaptive texels; `inspect` reads the merges; the Slurm
 //! job-array recipe merges to the single run byte for byte; a lightmap of another scene, or a
-//! corrupt file, is refused.
+//! corrupt file, is refused; the scene hash tells scenes apart by an ulp.
 
 mod common;
 
@@ -387,4 +387,49 @@ fn the_slurm_job_array_recipe_merges_to_the_single_run_byte_for_byte() {
         );
     }
     assert!(out.join("image.png").exists());
+}
+
+#[test]
+fn the_scene_hash_tells_apart_an_ulp_a_corner_normal_and_a_material() {
+    // a glass triangle with corner normals over GOOD's floor: the hash is the same for the
+    // same scene, and changes with one ulp of a vertex, with one corner normal, with the
+    // triangle's material and with one ulp of the sphere's radius
+    let dir = temp_dir("scene-hash");
+    let obj = |x0: &str, n0: &str| {
+        format!(
+            "v {x0} 1 0\nv 0.5 1 0\nv 0 1 0.5\nvn {n0} 1 0\nvn 0 1 0\nvn 0 1 0\nf 1//1 2//2 3//3\n"
+        )
+    };
+    let hash = |name: &str, x0: &str, n0: &str, material: &str, scene: &str| {
+        std::fs::write(dir.join(format!("{name}.obj")), obj(x0, n0)).unwrap();
+        let mesh = format!(
+            "[[shapes]]\ntype = \"mesh\"\nmaterial = \"{material}\"\nfile = \"{name}.obj\"\n"
+        );
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, format!("{scene}{mesh}")).unwrap();
+        arvo::scene::load(&path)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .hash
+    };
+    let base = hash("base", "0.25", "0", "glass", GOOD);
+    assert_eq!(hash("again", "0.25", "0", "glass", GOOD), base);
+    let ulp = f32::from_bits(0.25f32.to_bits() + 1).to_string();
+    let changed = [
+        hash("ulp", &ulp, "0", "glass", GOOD),
+        hash("normal", "0.25", "0.125", "glass", GOOD),
+        hash("material", "0.25", "0", "white", GOOD),
+        hash(
+            "radius",
+            "0.25",
+            "0",
+            "glass",
+            &GOOD.replace("radius = 0.5", "radius = 0.50000006"),
+        ),
+    ];
+    for (what, h) in ["vertex ulp", "normal", "material", "radius ulp"]
+        .iter()
+        .zip(changed)
+    {
+        assert_ne!(h, base, "{what}");
+    }
 }

@@ -1,4 +1,5 @@
 //! The scene hash: what a lightmap depends on, so a stored one is refused for another scene.
+//! Geometry goes in as the bits of its floats (text for the rest).
 
 use super::Layout;
 
@@ -15,7 +16,7 @@ pub(super) fn fnv1a(sum: u64, bytes: &[u8]) -> u64 {
         .fold(sum, |h, &b| (h ^ b as u64).wrapping_mul(FNV_PRIME))
 }
 
-/// FNV-1a over the text of what a lightmap depends on.
+/// FNV-1a over what a lightmap depends on: floats' bits and text.
 pub struct SceneHash(u64);
 
 impl std::fmt::Write for SceneHash {
@@ -34,6 +35,18 @@ impl SceneHash {
     /// Feeds the text of `item` (its `Debug` or `Display` form, as formatted).
     pub fn add(&mut self, item: std::fmt::Arguments) {
         let _ = std::fmt::Write::write_fmt(self, item);
+    }
+
+    /// Feeds the bits of `floats` (each f32's little-endian bytes).
+    pub fn floats(&mut self, floats: &[f32]) {
+        for f in floats {
+            self.0 = fnv1a(self.0, &f.to_bits().to_le_bytes());
+        }
+    }
+
+    /// Feeds `word`'s little-endian bytes.
+    pub fn word(&mut self, word: u32) {
+        self.0 = fnv1a(self.0, &word.to_le_bytes());
     }
 
     /// Feeds the patches' mappings of `layout` and returns the hash.

@@ -247,6 +247,7 @@ impl<'a> Builder<'a> {
         };
         let hash = scene_hash(
             &self.prims,
+            &self.normals,
             &self.materials,
             &self.lights,
             &layout,
@@ -372,10 +373,12 @@ fn plane_region(plane: &Plane, centre: Vec3A, side: f32) -> Quad {
     }
 }
 
-/// Hash of what a lightmap depends on: every primitive, material, light, the layout, the
+/// Hash of what a lightmap depends on: every primitive (the bits of its floats, a distance
+/// field's text), its material and corner normals, every material, light, the layout, the
 /// photons' depth cap and the motions.
 fn scene_hash(
     prims: &[(Shape, PrimInfo)],
+    normals: &[[Vec3A; 3]],
     materials: &[Material],
     lights: &[Light],
     layout: &Layout,
@@ -384,13 +387,57 @@ fn scene_hash(
 ) -> u64 {
     let mut h = SceneHash::new();
     for (shape, info) in prims {
-        h.add(format_args!("{shape:?}{}", info.material));
+        shape_bits(&mut h, shape);
+        h.word(info.material);
+        if let Some(n) = normals.get(info.normals as usize) {
+            n.iter().for_each(|v| h.floats(&v.to_array()));
+        }
     }
     h.add(format_args!(
         "{materials:?}{lights:?}{}{}{motions:?}",
         layout.texel_size, light.max_depth
     ));
     h.of_layout(layout)
+}
+
+/// Feeds `shape` to `h`: its kind and the bits of every float it holds (the patterns name
+/// every field, so a new one must be added here), a distance field as its text.
+fn shape_bits(h: &mut SceneHash, shape: &Shape) {
+    use crate::geometry::{Cylinder, OrientedBox, Plane, Sphere, Triangle};
+    let mut put = |kind: u32, floats: &[f32]| {
+        h.word(kind);
+        h.floats(floats);
+    };
+    match *shape {
+        Shape::Triangle(Triangle { v0, v1, v2 }) => {
+            put(0, &[v0.x, v0.y, v0.z, v1.x, v1.y, v1.z, v2.x, v2.y, v2.z])
+        }
+        Shape::Sphere(Sphere { center: c, radius }) => put(1, &[c.x, c.y, c.z, radius]),
+        Shape::Quad(Quad {
+            origin: o,
+            edge_u: u,
+            edge_v: v,
+        }) => put(2, &[o.x, o.y, o.z, u.x, u.y, u.z, v.x, v.y, v.z]),
+        Shape::Plane(Plane {
+            point: p,
+            normal: n,
+        }) => put(3, &[p.x, p.y, p.z, n.x, n.y, n.z]),
+        Shape::Box(OrientedBox {
+            center: c,
+            half: e,
+            rotation: q,
+        }) => put(4, &[c.x, c.y, c.z, e.x, e.y, e.z, q.x, q.y, q.z, q.w]),
+        Shape::Cylinder(Cylinder {
+            base: b,
+            axis: a,
+            radius,
+            height,
+        }) => put(5, &[b.x, b.y, b.z, a.x, a.y, a.z, radius, height]),
+        Shape::Sdf(tree) => {
+            h.word(6);
+            h.add(format_args!("{tree:?}"));
+        }
+    }
 }
 
 #[cfg(test)]
