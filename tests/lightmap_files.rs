@@ -393,7 +393,8 @@ fn the_slurm_job_array_recipe_merges_to_the_single_run_byte_for_byte() {
 fn the_scene_hash_tells_apart_an_ulp_a_corner_normal_and_a_material() {
     // a glass triangle with corner normals over GOOD's floor: the hash is the same for the
     // same scene, and changes with one ulp of a vertex, with one corner normal, with the
-    // triangle's material and with one ulp of the sphere's radius
+    // triangle's material (another glass of the same make) and with one ulp of the sphere's
+    // radius
     let dir = temp_dir("scene-hash");
     let obj = |x0: &str, n0: &str| {
         format!(
@@ -411,19 +412,22 @@ fn the_scene_hash_tells_apart_an_ulp_a_corner_normal_and_a_material() {
             .unwrap_or_else(|e| panic!("{e}"))
             .hash
     };
-    let base = hash("base", "0.25", "0", "glass", GOOD);
-    assert_eq!(hash("again", "0.25", "0", "glass", GOOD), base);
+    // a second glass, the same as the first: only the triangle's material index changes
+    let good = format!("{GOOD}[materials.glass2]\ntype = \"dielectric\"\nior = 1.5\n");
+    let good = good.as_str();
+    let base = hash("base", "0.25", "0", "glass", good);
+    assert_eq!(hash("again", "0.25", "0", "glass", good), base);
     let ulp = f32::from_bits(0.25f32.to_bits() + 1).to_string();
     let changed = [
-        hash("ulp", &ulp, "0", "glass", GOOD),
-        hash("normal", "0.25", "0.125", "glass", GOOD),
-        hash("material", "0.25", "0", "white", GOOD),
+        hash("ulp", &ulp, "0", "glass", good),
+        hash("normal", "0.25", "0.125", "glass", good),
+        hash("material", "0.25", "0", "glass2", good),
         hash(
             "radius",
             "0.25",
             "0",
             "glass",
-            &GOOD.replace("radius = 0.5", "radius = 0.50000006"),
+            &good.replace("radius = 0.5", "radius = 0.50000006"),
         ),
     ];
     for (what, h) in ["vertex ulp", "normal", "material", "radius ulp"]

@@ -1,5 +1,5 @@
 //! The scene hash: what a lightmap depends on, so a stored one is refused for another scene.
-//! Geometry goes in as the bits of its floats (text for the rest).
+//! Shapes go in as the bits of their floats (distance fields, materials and lights as text).
 
 use super::Layout;
 

@@ -374,8 +374,8 @@ fn plane_region(plane: &Plane, centre: Vec3A, side: f32) -> Quad {
 }
 
 /// Hash of what a lightmap depends on: every primitive (the bits of its floats, a distance
-/// field's text), its material and corner normals, every material, light, the layout, the
-/// photons' depth cap and the motions.
+/// field's text), its material, object and corner normals, every material, light, the
+/// layout, the photons' depth cap and the motions.
 fn scene_hash(
     prims: &[(Shape, PrimInfo)],
     normals: &[[Vec3A; 3]],
@@ -386,11 +386,16 @@ fn scene_hash(
     motions: &[(u32, Motion)],
 ) -> u64 {
     let mut h = SceneHash::new();
+    h.word(prims.len() as u32);
     for (shape, info) in prims {
         shape_bits(&mut h, shape);
         h.word(info.material);
-        if let Some(n) = normals.get(info.normals as usize) {
-            n.iter().for_each(|v| h.floats(&v.to_array()));
+        h.word(info.object);
+        // whether corner normals follow, so no stream of words reads as another
+        let corners = normals.get(info.normals as usize);
+        h.word(corners.is_some() as u32);
+        for v in corners.into_iter().flatten() {
+            h.floats(&v.to_array());
         }
     }
     h.add(format_args!(
