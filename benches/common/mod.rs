@@ -3,7 +3,7 @@
 #[path = "../../tools/knot_mesh.rs"]
 mod knot_mesh;
 
-use arvo::sampling::{stream, to_frame};
+use arvo::sampling::{stream, to_frame, uniform_sphere};
 use arvo::scene::{Light, Scene};
 use glam::Vec3A;
 use obvhs::ray::Ray;
@@ -98,11 +98,7 @@ pub fn rays(scene: &Scene) -> (Vec<Ray>, Vec<Ray>, Vec<Ray>) {
             let o = arvo::geometry::offset_origin(sh.p, n);
             let v = target - o;
             shadow.push(Ray::new(o, v.normalize(), 0.0, v.length()));
-            let (u1, u2): (f32, f32) = (rng.random(), rng.random());
-            let z = 1.0 - 2.0 * u1;
-            let s = (1.0 - z * z).max(0.0).sqrt();
-            let phi = std::f32::consts::TAU * u2;
-            let d = to_frame(n, Vec3A::new(s * phi.cos(), s * phi.sin(), z));
+            let d = to_frame(n, uniform_sphere((rng.random(), rng.random())));
             let o2 = arvo::geometry::offset_origin(sh.p, if d.dot(n) > 0.0 { n } else { -n });
             incoherent.push(Ray::new(o2, d, 0.0, f32::INFINITY));
         }

@@ -37,8 +37,8 @@ pub(super) struct Level {
     pub(super) few: bool,
     /// Some bounded shape is a triangle (the only shape that reads a ray's shear).
     triangles: bool,
-    /// The CPU has AVX2: the BVH is walked by the traversal compiled for it.
-    avx2: bool,
+    /// Which copy of the traversal walks the BVH (AVX2 where the CPU has it).
+    loops: traverse::Loops,
 }
 
 impl Level {
@@ -78,7 +78,7 @@ impl Level {
             triangles,
             info,
             bounded: n_bounded,
-            avx2: has_avx2(),
+            loops: traverse::Loops::detect(),
         }
     }
 
@@ -117,15 +117,10 @@ impl Level {
                 best = (back.tmax - STEP_BACK, slot);
             }
         } else if let Some(bvh) = &self.bvh
-            && let Some((t, slot)) = {
-                let hit = |r: &Ray, slot: usize| nearer(&self.shapes[slot], r, &shear, &mut bary);
-                match self.avx2 {
-                    // SAFETY: avx2 is set only where the CPU has AVX2
-                    #[cfg(target_arch = "x86_64")]
-                    true => unsafe { traverse::closest_avx2(bvh, &self.shapes, back, hit) },
-                    _ => traverse::closest(bvh, &self.shapes, back, hit),
-                }
-            }
+            && let Some((t, slot)) =
+                traverse::closest(self.loops, bvh, &self.shapes, back, |r, slot| {
+                    nearer(&self.shapes[slot], r, &shear, &mut bary)
+                })
         {
             best = (t - STEP_BACK, slot);
         }
@@ -159,13 +154,9 @@ impl Level {
                 .any(|s| s.intersect(&back, &shear) < back.tmax);
         }
         self.bvh.as_ref().is_some_and(|bvh| {
-            let hit = |r: &Ray, slot: usize| self.shapes[slot].intersect(r, &shear);
-            match self.avx2 {
-                // SAFETY: avx2 is set only where the CPU has AVX2
-                #[cfg(target_arch = "x86_64")]
-                true => unsafe { traverse::any_avx2(bvh, &self.shapes, back, hit) },
-                _ => traverse::any(bvh, &self.shapes, back, hit),
-            }
+            traverse::any(self.loops, bvh, &self.shapes, back, |r, slot| {
+                self.shapes[slot].intersect(r, &shear)
+            })
         })
     }
 }
@@ -185,16 +176,6 @@ fn nearer(shape: &Shape, ray: &Ray, shear: &RayShear, bary: &mut [f32; 2]) -> f3
             }),
         s => s.intersect(ray, shear),
     }
-}
-
-/// Whether the BVH traversal compiled for AVX2 may run: the CPU has it, and the environment
-/// does not set `ARVO_NO_AVX2` (for timing the SSE2 traversal on the same build).
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::env::var_os("ARVO_NO_AVX2").is_none() {
-        return std::arch::is_x86_feature_detected!("avx2");
-    }
-    false
 }
 
 /// Bounded shapes a level tests one by one rather than through its BVH: for so few, the

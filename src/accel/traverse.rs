@@ -8,15 +8,43 @@
 use glam::{UVec2, Vec3A};
 use obvhs::{cwbvh::CwBvh, cwbvh::node::CwBvhNode, ray::Ray};
 
+/// Which copy of the traversal loops runs: the one compiled for AVX2 only where the CPU has
+/// it (the only way to make one is `detect`, so the unsafe calls it guards stay sound).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Loops {
+    avx2: bool,
+}
+
+impl Loops {
+    /// The AVX2 loops where the CPU has AVX2 and the environment does not set
+    /// `ARVO_NO_AVX2` (for timing the SSE2 loops on the same build), else the SSE2 ones.
+    pub(super) fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if std::env::var_os("ARVO_NO_AVX2").is_none() {
+            return Loops {
+                avx2: std::arch::is_x86_feature_detected!("avx2"),
+            };
+        }
+        Loops { avx2: false }
+    }
+}
+
 /// The nearest hit (t, primitive index in BVH order) of `ray` among the primitives `hit`
-/// measures (infinite where one misses), or None.
+/// measures (infinite where one misses), or None; by `loops`' copy of the loop.
 #[inline]
 pub(super) fn closest<P>(
+    loops: Loops,
     bvh: &CwBvh,
     prims: &[P],
     ray: Ray,
     hit: impl FnMut(&Ray, usize) -> f32,
 ) -> Option<(f32, u32)> {
+    #[cfg(target_arch = "x86_64")]
+    if loops.avx2 {
+        // SAFETY: `Loops::detect` sets avx2 only where the CPU has AVX2
+        return unsafe { closest_avx2(bvh, prims, ray, hit) };
+    }
+    let _ = loops;
     // SAFETY: not WIDE: SSE2 alone, which every x86-64 target has
     unsafe { closest_by::<false, P>(bvh, prims, ray, hit) }
 }
@@ -29,7 +57,7 @@ pub(super) fn closest<P>(
 /// The CPU must have AVX2 (`is_x86_feature_detected!("avx2")`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn closest_avx2<P>(
+unsafe fn closest_avx2<P>(
     bvh: &CwBvh,
     prims: &[P],
     ray: Ray,
@@ -71,14 +99,22 @@ unsafe fn closest_by<const WIDE: bool, P>(
     (ray.tmax < tmax).then_some((ray.tmax, found))
 }
 
-/// Whether `ray` meets any of the primitives `hit` measures nearer than its `tmax`.
+/// Whether `ray` meets any of the primitives `hit` measures nearer than its `tmax`; by
+/// `loops`' copy of the loop.
 #[inline]
 pub(super) fn any<P>(
+    loops: Loops,
     bvh: &CwBvh,
     prims: &[P],
     ray: Ray,
     hit: impl FnMut(&Ray, usize) -> f32,
 ) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if loops.avx2 {
+        // SAFETY: `Loops::detect` sets avx2 only where the CPU has AVX2
+        return unsafe { any_avx2(bvh, prims, ray, hit) };
+    }
+    let _ = loops;
     // SAFETY: not WIDE: SSE2 alone, which every x86-64 target has
     unsafe { any_by::<false, P>(bvh, prims, ray, hit) }
 }
@@ -89,7 +125,7 @@ pub(super) fn any<P>(
 /// The CPU must have AVX2 (`is_x86_feature_detected!("avx2")`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn any_avx2<P>(
+unsafe fn any_avx2<P>(
     bvh: &CwBvh,
     prims: &[P],
     ray: Ray,
